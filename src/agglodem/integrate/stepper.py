@@ -1,0 +1,318 @@
+"""Velocity Verlet for translation and rotation, with the force loop (SPEC 1, 5, 6).
+
+One step:
+  1. kick-drift (prange over particles): v += dt/2 a, w += dt/2 dw/dt, x += dt v;
+  2. if any particle moved more than skin/2 since the last build, rebuild the list;
+  3. pair forces (prange over pairs): each pair writes its own force and torques
+     and updates its own history row, with half-step velocities (SPEC 5);
+  4. gather and kick (prange over particles): sum the pair terms in the fixed order
+     of the CSR index, add the wall contact and body forces, v += dt/2 a.
+No atomics and a fixed summation order: results do not depend on the thread count.
+All quantities SI.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from .._jit import JIT, PJIT
+from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
+from ..physics.contact.model import apply_contact, lever_arm, reset_history
+from ..state.contacts import BONDED
+
+STATUS_DONE = 0
+STATUS_NON_FINITE = 2
+STATUS_STOP_WANTED = 3
+
+
+class BodyForces(NamedTuple):
+    """Accelerations on every particle [m/s^2], and a preparation drag rate [1/s].
+
+    gravity (gx, gy, gz); a centripetal pull of magnitude `centripetal` towards
+    (cx, cy, cz) (SPEC 7); drag -drag_rate * v (0 outside preparation).
+    """
+
+    gx: float
+    gy: float
+    gz: float
+    centripetal: float
+    cx: float
+    cy: float
+    cz: float
+    drag_rate: float
+
+
+class Domain(NamedTuple):
+    """Axis-aligned box [m]; particles that leave it stop interacting (SPEC 8)."""
+
+    enabled: bool
+    lo_x: float
+    lo_y: float
+    lo_z: float
+    hi_x: float
+    hi_y: float
+    hi_z: float
+
+
+@njit(**PJIT)
+def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, half_skin):
+    """First half kick and drift; returns how many moved > skin/2 since the list build."""
+    n = positions.shape[0]
+    h = 0.5 * dt
+    limit = half_skin * half_skin
+    moved = 0
+    for i in prange(n):
+        if not active[i]:
+            continue
+        d2 = 0.0
+        for d in range(3):
+            velocities[i, d] += h * acc[i, d]
+            omegas[i, d] += h * ang_acc[i, d]
+            positions[i, d] += dt * velocities[i, d]
+            s = positions[i, d] - ref_positions[i, d]
+            d2 += s * s
+        if d2 > limit:
+            moved += 1
+    return moved
+
+
+@njit(**PJIT)
+def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                pair_force, torque_i, torque_j, dt, params, flags):
+    """Force on i and torques on i and j of every listed pair (SPEC 1, 3-5)."""
+    for p in prange(pair_i.shape[0]):
+        i = pair_i[p]
+        j = pair_j[p]
+        for d in range(3):
+            pair_force[p, d] = 0.0
+            torque_i[p, d] = 0.0
+            torque_j[p, d] = 0.0
+        if not (active[i] and active[j]):
+            if active[i] != active[j] and hi[p, BONDED] != 0:
+                reset_history(hf, hi, p)  # one side left the domain
+            continue
+        dx = positions[j, 0] - positions[i, 0]
+        dy = positions[j, 1] - positions[i, 1]
+        dz = positions[j, 2] - positions[i, 2]
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        overlap = radii[i] + radii[j] - dist
+        if hi[p, BONDED] == 0 and overlap < 0.0:
+            continue  # no contact, no history: skip the geometry work
+        nx, ny, nz = dx / dist, dy / dist, dz / dist
+        li = lever_arm(radii[i], overlap, flags.torque_arm)
+        lj = lever_arm(radii[j], overlap, flags.torque_arm)
+        # v_c = v_i - v_j + (l_i w_i + l_j w_j) x n
+        wx = li * omegas[i, 0] + lj * omegas[j, 0]
+        wy = li * omegas[i, 1] + lj * omegas[j, 1]
+        wz = li * omegas[i, 2] + lj * omegas[j, 2]
+        vcx = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
+        vcy = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
+        vcz = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
+        r_red = radii[i] * radii[j] / (radii[i] + radii[j])
+        m_red = masses[i] * masses[j] / (masses[i] + masses[j])
+        fx, fy, fz, tx, ty, tz, p_el = apply_contact(
+            hf, hi, p, overlap, nx, ny, nz, vcx, vcy, vcz, radii[i], radii[j], r_red, m_red, dt, params, flags
+        )
+        pair_force[p, 0] = fx
+        pair_force[p, 1] = fy
+        pair_force[p, 2] = fz
+        # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
+        cx = ny * tz - nz * ty
+        cy = nz * tx - nx * tz
+        cz = nx * ty - ny * tx
+        torque_i[p, 0] = li * cx
+        torque_i[p, 1] = li * cy
+        torque_i[p, 2] = li * cz
+        torque_j[p, 0] = lj * cx
+        torque_j[p, 1] = lj * cy
+        torque_j[p, 2] = lj * cz
+
+
+@njit(**PJIT)
+def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
+                csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
+                dt, wall_params, flags, wall_on, body, second_kick):
+    """Sum forces per particle, add wall and body forces, second half kick.
+
+    Returns the number of particles whose state became non-finite.
+    `second_kick` False evaluates accelerations only (start of a stage).
+    """
+    n = positions.shape[0]
+    h = 0.5 * dt
+    bad = 0
+    for i in prange(n):
+        wall_force[i, 0] = 0.0
+        wall_force[i, 1] = 0.0
+        wall_force[i, 2] = 0.0
+        if not active[i]:
+            continue
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        mx = 0.0
+        my = 0.0
+        mz = 0.0
+        for k in range(csr_start[i], csr_start[i + 1]):
+            e = csr_entries[k]
+            if e >= 0:
+                fx += pair_force[e, 0]
+                fy += pair_force[e, 1]
+                fz += pair_force[e, 2]
+                mx += torque_i[e, 0]
+                my += torque_i[e, 1]
+                mz += torque_i[e, 2]
+            else:
+                p = -e - 1
+                fx -= pair_force[p, 0]
+                fy -= pair_force[p, 1]
+                fz -= pair_force[p, 2]
+                mx += torque_j[p, 0]
+                my += torque_j[p, 1]
+                mz += torque_j[p, 2]
+        if wall_on:
+            overlap = radii[i] - positions[i, 2]
+            if overlap >= 0.0 or wall_hi[i, BONDED] != 0:
+                li = lever_arm(radii[i], overlap, flags.torque_arm)
+                # n = (0, 0, -1): v_c = v_i + l_i w_i x n
+                vcx = velocities[i, 0] - li * omegas[i, 1]
+                vcy = velocities[i, 1] + li * omegas[i, 0]
+                vcz = velocities[i, 2]
+                wx, wy, wz, tx, ty, tz, p_el = apply_contact(
+                    wall_hf, wall_hi, i, overlap, 0.0, 0.0, -1.0, vcx, vcy, vcz,
+                    radii[i], 0.0, radii[i], masses[i], dt, wall_params, flags,
+                )
+                fx += wx
+                fy += wy
+                fz += wz
+                wall_force[i, 0] = -wx
+                wall_force[i, 1] = -wy
+                wall_force[i, 2] = -wz
+                # M = l_i n x F_t with n = (0, 0, -1)
+                mx += li * ty
+                my -= li * tx
+        m = masses[i]
+        ax = fx / m + body.gx
+        ay = fy / m + body.gy
+        az = fz / m + body.gz
+        if body.centripetal != 0.0:
+            rx = positions[i, 0] - body.cx
+            ry = positions[i, 1] - body.cy
+            rz = positions[i, 2] - body.cz
+            r = math.sqrt(rx * rx + ry * ry + rz * rz)
+            if r > 0.0:
+                ax -= body.centripetal * rx / r
+                ay -= body.centripetal * ry / r
+                az -= body.centripetal * rz / r
+        if body.drag_rate != 0.0:
+            ax -= body.drag_rate * velocities[i, 0]
+            ay -= body.drag_rate * velocities[i, 1]
+            az -= body.drag_rate * velocities[i, 2]
+        inv_i = 1.0 / inertias[i]
+        acc[i, 0] = ax
+        acc[i, 1] = ay
+        acc[i, 2] = az
+        ang_acc[i, 0] = mx * inv_i
+        ang_acc[i, 1] = my * inv_i
+        ang_acc[i, 2] = mz * inv_i
+        if second_kick:
+            for d in range(3):
+                velocities[i, d] += h * acc[i, d]
+                omegas[i, d] += h * ang_acc[i, d]
+        total = 0.0
+        for d in range(3):
+            total += positions[i, d] + velocities[i, d] + omegas[i, d] + acc[i, d] + ang_acc[i, d]
+        if not math.isfinite(total):
+            bad += 1
+    return bad
+
+
+@njit(**JIT)
+def leave_domain(positions, velocities, active, domain, step, exit_step, exit_velocity):
+    """Take particles outside the domain out of the force loop and record their exit."""
+    if not domain.enabled:
+        return 0
+    left = 0
+    for i in range(positions.shape[0]):
+        if not active[i]:
+            continue
+        x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
+        if (x < domain.lo_x or x > domain.hi_x or y < domain.lo_y or y > domain.hi_y
+                or z < domain.lo_z or z > domain.hi_z):
+            active[i] = False
+            exit_step[i] = step
+            exit_velocity[i, :] = velocities[i, :]
+            left += 1
+    return left
+
+
+@njit(**JIT)
+def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi):
+    """New neighbour list with carried history, and its CSR index."""
+    new_i, new_j = candidate_pairs(positions, radii, active, skin)
+    pair_i, pair_j, hf, hi, dropped = merge_history(positions.shape[0], new_i, new_j, pair_i, pair_j, hf, hi)
+    start, entries = particle_pair_index(positions.shape[0], pair_i, pair_j)
+    ref_positions[:, :] = positions
+    return pair_i, pair_j, hf, hi, start, entries, dropped
+
+
+@njit(**JIT)
+def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
+            active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
+            wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
+            pair_params, wall_params, flags, wall_on, body, domain):
+    """Run up to n_steps velocity-Verlet steps from step number `step`.
+
+    Returns (status, steps_done, n_bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
+    n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
+    """
+    n_pairs = pair_i.shape[0]
+    pair_force = np.zeros((n_pairs, 3))
+    torque_i = np.zeros((n_pairs, 3))
+    torque_j = np.zeros((n_pairs, 3))
+    n_rebuilds = 0
+    dropped = 0
+    for k in range(n_steps):
+        moved = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin)
+        if moved > 0:
+            leave_domain(positions, velocities, active, domain, step + k + 1, exit_step, exit_velocity)
+            pair_i, pair_j, hf, hi, csr_start, csr_entries, d = rebuild(
+                positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi
+            )
+            dropped += d
+            n_rebuilds += 1
+            if pair_i.shape[0] != pair_force.shape[0]:
+                pair_force = np.zeros((pair_i.shape[0], 3))
+                torque_i = np.zeros((pair_i.shape[0], 3))
+                torque_j = np.zeros((pair_i.shape[0], 3))
+        pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                    pair_force, torque_i, torque_j, dt, pair_params, flags)
+        bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
+                          csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
+                          dt, wall_params, flags, wall_on, body, True)
+        if bad > 0:
+            return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
+                    n_rebuilds, dropped)
+    return (STATUS_DONE, n_steps, 0, pair_i, pair_j, hf, hi, csr_start, csr_entries, n_rebuilds, dropped)
+
+
+@njit(**JIT)
+def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
+                    pair_i, pair_j, hf, hi, csr_start, csr_entries, wall_hf, wall_hi, wall_force,
+                    pair_params, wall_params, flags, wall_on, body):
+    """Accelerations at the start of a stage, with zero slip (dt = 0: no history increment).
+
+    Bonds form where alpha >= 0; damping acts on the current velocities.
+    Returns (number of non-finite particles, per-pair force on i (n_pairs, 3)).
+    """
+    n_pairs = pair_i.shape[0]
+    pair_force = np.zeros((n_pairs, 3))
+    torque_i = np.zeros((n_pairs, 3))
+    torque_j = np.zeros((n_pairs, 3))
+    pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                pair_force, torque_i, torque_j, 0.0, pair_params, flags)
+    bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
+                      csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
+                      0.0, wall_params, flags, wall_on, body, False)
+    return bad, pair_force

@@ -1,0 +1,192 @@
+"""Cell-list Verlet neighbour list with contact history kept across rebuilds.
+
+The list holds pairs i < j sorted by (i, j). A rebuild takes every pair of
+active particles closer than R_i + R_j + skin, plus every pair that is bonded
+now, whatever its distance (a stretched bond lives to alpha = -alpha_F, which
+can exceed any skin), and carries each surviving pair's history row over.
+Positions in m.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .._jit import JIT, PJIT
+from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
+
+_OFFSETS = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)], dtype=np.int64)
+
+
+@njit(**JIT)
+def _cell_keys(positions, active, cell_size):
+    """Integer cell coordinates and a linear key per particle (inactive: key -1)."""
+    n = positions.shape[0]
+    lo = np.full(3, np.inf)
+    for i in range(n):
+        if active[i]:
+            for d in range(3):
+                lo[d] = min(lo[d], positions[i, d])
+    cells = np.zeros((n, 3), dtype=np.int64)
+    dims = np.ones(3, dtype=np.int64)
+    for i in range(n):
+        if active[i]:
+            for d in range(3):
+                c = np.int64(np.floor((positions[i, d] - lo[d]) / cell_size))
+                cells[i, d] = c
+                dims[d] = max(dims[d], c + 3)
+    keys = np.full(n, -1, dtype=np.int64)
+    for i in range(n):
+        if active[i]:
+            keys[i] = ((cells[i, 0] + 1) * dims[1] + cells[i, 1] + 1) * dims[2] + cells[i, 2] + 1
+    return cells, keys, dims
+
+
+@njit(**JIT)
+def _scan_neighbours(i, positions, radii, active, skin, cells, dims, cell_key, cell_start, order,
+                     pi, pj, base, write):
+    """Count (and with `write`, store from `base`) the partners j > i of particle i."""
+    if not active[i]:
+        return 0
+    n_cells = cell_key.shape[0]
+    m = 0
+    for o in range(27):
+        key = ((cells[i, 0] + 1 + _OFFSETS[o, 0]) * dims[1] + cells[i, 1] + 1 + _OFFSETS[o, 1]) * dims[2] \
+            + cells[i, 2] + 1 + _OFFSETS[o, 2]
+        c = np.searchsorted(cell_key, key)
+        if c >= n_cells or cell_key[c] != key:
+            continue
+        for k in range(cell_start[c], cell_start[c + 1]):
+            j = order[k]
+            if j <= i:
+                continue
+            dx = positions[j, 0] - positions[i, 0]
+            dy = positions[j, 1] - positions[i, 1]
+            dz = positions[j, 2] - positions[i, 2]
+            cut = radii[i] + radii[j] + skin
+            if dx * dx + dy * dy + dz * dz < cut * cut:
+                if write:
+                    pi[base + m] = i
+                    pj[base + m] = j
+                m += 1
+    return m
+
+
+@njit(**PJIT)
+def candidate_pairs(positions, radii, active, skin):
+    """Pairs (i < j) of active particles with |x_j - x_i| < R_i + R_j + skin, sorted."""
+    n = positions.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    r_max = 0.0
+    for i in range(n):
+        if active[i]:
+            r_max = max(r_max, radii[i])
+    cell_size = 2.0 * r_max + skin
+    cells, keys, dims = _cell_keys(positions, active, cell_size)
+    order = np.argsort(keys, kind="mergesort")
+    sorted_keys = keys[order]
+    # cell table: unique keys and the start of their run in `order`
+    n_cells = 0
+    for k in range(n):
+        if sorted_keys[k] >= 0 and (k == 0 or sorted_keys[k] != sorted_keys[k - 1]):
+            n_cells += 1
+    cell_key = np.empty(n_cells, dtype=np.int64)
+    cell_start = np.empty(n_cells + 1, dtype=np.int64)
+    c = 0
+    for k in range(n):
+        if sorted_keys[k] >= 0 and (k == 0 or sorted_keys[k] != sorted_keys[k - 1]):
+            cell_key[c] = sorted_keys[k]
+            cell_start[c] = k
+            c += 1
+    cell_start[n_cells] = n
+
+    counts = np.zeros(n, dtype=np.int64)
+    dummy = np.zeros(0, dtype=np.int64)
+    for i in prange(n):
+        counts[i] = _scan_neighbours(i, positions, radii, active, skin, cells, dims, cell_key, cell_start,
+                                     order, dummy, dummy, 0, False)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        offsets[i + 1] = offsets[i] + counts[i]
+    pi = np.empty(offsets[n], dtype=np.int64)
+    pj = np.empty(offsets[n], dtype=np.int64)
+    for i in prange(n):
+        m = _scan_neighbours(i, positions, radii, active, skin, cells, dims, cell_key, cell_start,
+                             order, pi, pj, offsets[i], True)
+        pj[offsets[i]:offsets[i] + m] = np.sort(pj[offsets[i]:offsets[i] + m])
+    return pi, pj
+
+
+@njit(**JIT)
+def merge_history(n_particles, new_i, new_j, old_i, old_j, old_hf, old_hi):
+    """New list = candidates U pairs bonded in the old list; history carried over.
+
+    Returns (pair_i, pair_j, history_f, history_i, dropped_breaks): the bond-break
+    events counted on old rows that leave the list (so the total is kept).
+    """
+    n_new = new_i.shape[0]
+    n_old = old_i.shape[0]
+    new_keys = new_i * n_particles + new_j
+    old_keys = old_i * n_particles + old_j
+    keep_old = np.zeros(n_old, dtype=np.bool_)
+    for r in range(n_old):
+        keep_old[r] = old_hi[r, BONDED] != 0
+    # merge two sorted key lists
+    out_keys = np.empty(n_new + n_old, dtype=np.int64)
+    a = 0
+    b = 0
+    m = 0
+    while a < n_new or b < n_old:
+        if b < n_old and not keep_old[b]:
+            b += 1
+            continue
+        if b >= n_old or (a < n_new and new_keys[a] < old_keys[b]):
+            key = new_keys[a]
+            a += 1
+        elif a >= n_new or old_keys[b] < new_keys[a]:
+            key = old_keys[b]
+            b += 1
+        else:
+            key = new_keys[a]
+            a += 1
+            b += 1
+        out_keys[m] = key
+        m += 1
+    out_keys = out_keys[:m]
+    hf = np.zeros((m, N_FLOAT))
+    hi = np.zeros((m, N_INT), dtype=np.int64)
+    carried = np.zeros(n_old, dtype=np.bool_)
+    for r in range(m):
+        s = np.searchsorted(old_keys, out_keys[r])
+        if s < n_old and old_keys[s] == out_keys[r]:
+            hf[r, :] = old_hf[s, :]
+            hi[r, :] = old_hi[s, :]
+            carried[s] = True
+    dropped = 0
+    for s in range(n_old):
+        if not carried[s]:
+            dropped += old_hi[s, BREAKS]
+    return out_keys // n_particles, out_keys % n_particles, hf, hi, dropped
+
+
+@njit(**JIT)
+def particle_pair_index(n_particles, pair_i, pair_j):
+    """CSR of each particle's pairs, ascending pair index (fixed summation order).
+
+    Returns (start (N+1,), entries): entries >= 0 are pairs where the particle is i,
+    entries < 0 encode -(p + 1) for pairs where it is j.
+    """
+    n_pairs = pair_i.shape[0]
+    start = np.zeros(n_particles + 1, dtype=np.int64)
+    for p in range(n_pairs):
+        start[pair_i[p] + 1] += 1
+        start[pair_j[p] + 1] += 1
+    for k in range(n_particles):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    entries = np.empty(2 * n_pairs, dtype=np.int64)
+    for p in range(n_pairs):
+        entries[fill[pair_i[p]]] = p
+        fill[pair_i[p]] += 1
+        entries[fill[pair_j[p]]] = -(p + 1)
+        fill[pair_j[p]] += 1
+    return start, entries

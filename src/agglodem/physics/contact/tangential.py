@@ -1,0 +1,205 @@
+"""Tangential contact: Savkoor-Briggs peeling, then Mindlin-Deresiewicz (SPEC 4).
+
+Vectors are passed as three floats; forces in N, displacements in m, moduli in Pa.
+The tangential spring force F_t acts on particle i and opposes its slip
+Delta delta (the relative tangential displacement of i over the step).
+P is always the elastic normal force (never damping); P_e = P + 2 P_c.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..._jit import JIT
+from ...state.contacts import LOAD, RELOAD, UNLOAD
+
+#: Eq. 8 holds for P >= -0.3 P_c, Eq. 7 below (paper; SPEC 4 item 3).
+SLIDING_CRITERION_SWITCH = -0.3
+
+
+@njit(**JIT)
+def rotate_onto_plane(vx, vy, vz, nx, ny, nz):
+    """Project v onto the plane normal to the unit vector n, keeping |v| (SPEC 4)."""
+    vn = vx * nx + vy * ny + vz * nz
+    px, py, pz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+    old = math.sqrt(vx * vx + vy * vy + vz * vz)
+    new = math.sqrt(px * px + py * py + pz * pz)
+    if new == 0.0:
+        return 0.0, 0.0, 0.0
+    scale = old / new
+    return px * scale, py * scale, pz * scale
+
+
+@njit(**JIT)
+def peeling_radicand(normal_force, pull_off, tangential_force_sq, effective_modulus, effective_shear_modulus):
+    """4 P P_c + 4 P_c^2 - |F_t|^2 E*/(4 G*) [N^2], Eq. 5; peeling ends when <= 0."""
+    return (
+        4.0 * pull_off * (normal_force + pull_off)
+        - tangential_force_sq * effective_modulus / (4.0 * effective_shear_modulus)
+    )
+
+
+@njit(**JIT)
+def peeling_contact_radius(normal_force, pull_off, radicand, reduced_radius, effective_modulus, outer_branch):
+    """Contact radius during peeling, Eq. 5 [m].
+
+    a^3 = 3R*/(4E*) [P + 2P_c +- sqrt(radicand)], "+" while alpha >= -0.48075 alpha_F
+    (`outer_branch`), "-" beyond. With F_t = 0 it is the JKR radius of SPEC 3.
+    """
+    root = math.sqrt(radicand)
+    bracket = normal_force + 2.0 * pull_off + (root if outer_branch else -root)
+    return np.cbrt(0.75 * reduced_radius * max(bracket, 0.0) / effective_modulus)
+
+
+@njit(**JIT)
+def critical_tangential_force(normal_force, pull_off, effective_shear_modulus, effective_modulus):
+    """T_c = 4 sqrt((P P_c + P_c^2) G*/E*) [N] (Table 1), the end of peeling."""
+    value = (normal_force * pull_off + pull_off * pull_off) * effective_shear_modulus / effective_modulus
+    return 4.0 * math.sqrt(max(value, 0.0))
+
+
+@njit(**JIT)
+def sliding_limit_eq7(normal_force, pull_off, friction):
+    """Eq. 7 [N]: mu (P + 2P_c + 2 sqrt(P P_c + P_c^2)) * [(3P + 4P_c + 4s)/(3P + 6P_c + 6s)]^(3/2)."""
+    p, pc = normal_force, pull_off
+    s = math.sqrt(max(p * pc + pc * pc, 0.0))
+    ratio = (3.0 * p + 4.0 * pc + 4.0 * s) / (3.0 * p + 6.0 * pc + 6.0 * s)
+    return friction * (p + 2.0 * pc + 2.0 * s) * ratio**1.5
+
+
+@njit(**JIT)
+def sliding_limit(normal_force, pull_off, friction, continuous):
+    """Sliding limit T_s [N] (SPEC 4 item 3).
+
+    Non-adhesive contact (P_c = 0): mu P. Adhesive: Eq. 8, mu (P + 2P_c), for
+    P >= -0.3 P_c and Eq. 7 below; with `continuous`, min(Eq. 7, Eq. 8).
+    """
+    if pull_off == 0.0:
+        return friction * max(normal_force, 0.0)
+    eq8 = friction * (normal_force + 2.0 * pull_off)
+    if continuous:
+        return min(eq8, sliding_limit_eq7(normal_force, pull_off, friction))
+    if normal_force >= SLIDING_CRITERION_SWITCH * pull_off:
+        return eq8
+    return sliding_limit_eq7(normal_force, pull_off, friction)
+
+
+@njit(**JIT)
+def mindlin_theta(branch, tau, t_star, t_2star, mu_dp, mu_pe):
+    """theta = cbrt(clip(theta^3, 0, 1)) of the current branch (SPEC 4 item 2)."""
+    if mu_pe <= 0.0:
+        return 0.0
+    if branch == LOAD:
+        theta3 = 1.0 - (tau + mu_dp) / mu_pe
+    elif branch == UNLOAD:
+        theta3 = 1.0 - (t_star - tau + 2.0 * mu_dp) / (2.0 * mu_pe)
+    else:
+        theta3 = 1.0 - (tau - t_2star + 2.0 * mu_dp) / (2.0 * mu_pe)
+    return np.cbrt(min(max(theta3, 0.0), 1.0))
+
+
+@njit(**JIT)
+def tangential_update(
+    fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled,
+    dx, dy, dz, nx, ny, nz,
+    normal_force, previous_normal_force, pull_off,
+    reduced_radius, effective_modulus, effective_shear_modulus, friction,
+    outer_branch, slide_during_peeling, continuous_limit,
+):
+    """One step of the tangential state machine of SPEC 4.
+
+    Inputs: spring force F_t (fx, fy, fz) [N] and unit tangent u of the last step,
+    reversal values T*, T** [N], branch, peeled flag; the slip of i over the step
+    Delta delta (dx, dy, dz) [m] (already in the tangent plane); the unit normal n;
+    the elastic normal force P at the end of the step and at the previous step [N];
+    P_c [N]; R* [m]; E*, G* [Pa]; mu; `outer_branch` (alpha >= -0.48075 alpha_F).
+
+    Returns (fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t)
+    with k_t = 8 G* a theta [N/m], the spring stiffness used for damping (SPEC 5).
+    """
+    fx, fy, fz = rotate_onto_plane(fx, fy, fz, nx, ny, nz)
+    ux, uy, uz = rotate_onto_plane(ux, uy, uz, nx, ny, nz)
+    p = normal_force
+    k_t = 0.0
+    apply_limit = True
+    mindlin = peeled
+
+    if not peeled:
+        radicand = peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
+                                    effective_shear_modulus)
+        if radicand > 0.0:
+            a = peeling_contact_radius(p, pull_off, radicand, reduced_radius, effective_modulus, outer_branch)
+            k_t = 8.0 * effective_shear_modulus * a  # Eq. 4, theta = 1 while peeling
+            fx -= k_t * dx
+            fy -= k_t * dy
+            fz -= k_t * dz
+            radicand = peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
+                                        effective_shear_modulus)
+            if radicand <= 0.0:
+                peeled = True  # the limit below applies at the step peeling completes
+                branch = LOAD
+            else:
+                apply_limit = slide_during_peeling
+        else:
+            # T_c fell below |F_t| (P fell): peeling is complete before this step's
+            # increment, which follows Mindlin-Deresiewicz from here on.
+            peeled = True
+            branch = LOAD
+            mindlin = True
+
+    if mindlin:
+        p_e = p + 2.0 * pull_off
+        if p_e <= 0.0:
+            return 0.0, 0.0, 0.0, ux, uy, uz, t_star, t_2star, LOAD, peeled, False, 0.0
+        a = np.cbrt(0.75 * reduced_radius * p_e / effective_modulus)  # Eq. 6
+        if branch == LOAD:
+            fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
+            if fmag > 0.0:
+                ux, uy, uz = fx / fmag, fy / fmag, fz / fmag
+            else:
+                dmag = math.sqrt(dx * dx + dy * dy + dz * dz)
+                if dmag > 0.0:
+                    ux, uy, uz = -dx / dmag, -dy / dmag, -dz / dmag
+        tau = fx * ux + fy * uy + fz * uz
+        s = -(dx * ux + dy * uy + dz * uz)
+        if branch == LOAD:
+            if s < 0.0:
+                t_star = tau
+                branch = UNLOAD
+        elif branch == UNLOAD:
+            if s > 0.0:
+                t_2star = tau
+                branch = RELOAD
+        elif s < 0.0:
+            t_star = tau
+            branch = UNLOAD
+        mu_dp = friction * (p - previous_normal_force)
+        sigma = 1.0
+        if branch != LOAD:
+            t_star += mu_dp
+            t_2star -= mu_dp
+            if branch == UNLOAD:
+                sigma = -1.0
+        theta = mindlin_theta(branch, tau, t_star, t_2star, mu_dp, friction * p_e)
+        k_t = 8.0 * effective_shear_modulus * a * theta
+        shift = sigma * (1.0 - theta) * mu_dp
+        fx += -k_t * dx + shift * ux
+        fy += -k_t * dy + shift * uy
+        fz += -k_t * dz + shift * uz
+        tau = fx * ux + fy * uy + fz * uz
+        if branch == UNLOAD and tau <= -t_star:
+            branch = LOAD  # the Masing curve has rejoined the virgin curve
+        elif branch == RELOAD and tau >= t_star:
+            branch = LOAD
+
+    sliding = False
+    if apply_limit:
+        t_s = sliding_limit(p, pull_off, friction, continuous_limit)
+        fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if fmag > t_s:
+            scale = t_s / fmag
+            fx, fy, fz = fx * scale, fy * scale, fz * scale
+            sliding = True
+            branch = LOAD
+    return fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t

@@ -1,0 +1,346 @@
+"""`Simulation`: particle state, contact history and the run loop (public API).
+
+Units: SI throughout (m, s, kg, N). The wall is the plane z = 0 (SPEC 1).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .errors import InputError, NumericalInstabilityError
+from .integrate.stepper import STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces, rebuild
+from .physics.contact.model import ContactOptions
+from .physics.contact.normal import critical_overlap, jkr_contact_radius, pull_off_force, zero_load_radius
+from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time, wall_parameters
+from .state.contacts import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
+
+GRAVITY_M_S2 = 9.81
+
+#: Steps run in one numba call between Python-side checks (progress, stop requests).
+CHUNK_STEPS = 2000
+
+
+class StabilityWarning(UserWarning):
+    """The time step resolves a contact's period with fewer than ~10 steps (SPEC 6)."""
+
+
+@dataclass(frozen=True)
+class DomainBox:
+    """Axis-aligned box [m]: particles leaving it are taken out of the force loop (SPEC 2, 8)."""
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+
+    @classmethod
+    def around(cls, centre_xy, half_width=0.5e-3, height=1.0e-3):
+        """SPEC 2 domain: |x - x_c|, |y - y_c| <= half_width, 0 <= z <= height."""
+        cx, cy = centre_xy
+        return cls((cx - half_width, cy - half_width, 0.0), (cx + half_width, cy + half_width, height))
+
+
+def _as_array(name, value, shape):
+    try:
+        arr = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be numeric, got {type(value).__name__}") from exc
+    if arr.shape != shape:
+        raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argwhere(~np.isfinite(arr))[0][0])
+        raise InputError(f"{name} has a non-finite value (first at particle {bad})")
+    return arr
+
+
+def _num_threads(threads):
+    if threads is None:
+        return
+    if not (1 <= threads <= numba.config.NUMBA_NUM_THREADS):
+        raise InputError(f"threads must be in [1, {numba.config.NUMBA_NUM_THREADS}], got {threads}")
+    numba.set_num_threads(threads)
+
+
+class Simulation:
+    """A DEM simulation of JKR spheres with an optional wall at z = 0.
+
+    positions (N, 3) [m], radii (N,) [m], velocities (N, 3) [m/s], material : Material.
+    angular_velocities (N, 3) [rad/s] (default zero); wall: the plane z = 0 is present;
+    gravity: g = (0, 0, -9.81) m/s^2; domain: a `DomainBox` or None (no box);
+    dt [s]: default 0.1 of the Rayleigh time (SPEC 6; `impact` picks Table 2's steps);
+    options: `ContactOptions`; skin [m]: Verlet skin (default 0.1 of the smallest radius).
+    contacts: history to start from (a dict as returned by `contact_state()`), else
+    every pair with alpha >= 0 starts bonded (SPEC 3).
+    """
+
+    def __init__(self, positions, radii, velocities, material, *, angular_velocities=None, wall=True,
+                 gravity=True, domain=None, dt=None, options=None, skin=None, contacts=None, threads=None):
+        if not isinstance(material, Material):
+            raise InputError("material must be an agglodem.Material")
+        radii = np.array(radii, dtype=np.float64, copy=True).reshape(-1)
+        n = radii.shape[0]
+        if n < 1:
+            raise InputError("a simulation needs at least one particle")
+        if not np.all(np.isfinite(radii)) or np.any(radii <= 0):
+            raise InputError("radii must be positive and finite")
+        self.material = material
+        self.options = options if options is not None else ContactOptions()
+        if not isinstance(self.options, ContactOptions):
+            raise InputError("options must be an agglodem ContactOptions")
+        self.positions = _as_array("positions", positions, (n, 3))
+        self.velocities = _as_array("velocities", velocities, (n, 3))
+        self.angular_velocities = (np.zeros((n, 3)) if angular_velocities is None
+                                   else _as_array("angular_velocities", angular_velocities, (n, 3)))
+        self.radii = radii
+        self.masses = particle_mass(radii, material.density)
+        self.inertias = 0.4 * self.masses * radii**2
+        self.wall = bool(wall)
+        self.gravity = bool(gravity)
+        self.domain = domain
+        self.skin = float(0.1 * radii.min() if skin is None else skin)
+        if not (self.skin > 0 and math.isfinite(self.skin)):
+            raise InputError(f"skin must be positive, got {skin!r}")
+        self.threads = threads
+        _num_threads(threads)
+
+        t_r = rayleigh_time(radii.min(), material.density, material.youngs_modulus, material.poisson_ratio)
+        self.rayleigh_time = t_r
+        self.dt = 0.1 * t_r if dt is None else float(dt)
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise InputError(f"dt must be positive, got {dt!r}")
+        if self.dt > t_r:
+            raise InputError(
+                f"dt = {self.dt:.3e} s exceeds the Rayleigh time {t_r:.3e} s (SPEC 6): use dt <= {t_r:.3e} s "
+                f"(the paper uses 0.02-0.25 of it)"
+            )
+
+        self.time = 0.0
+        self.step = 0
+        self.active = np.ones(n, dtype=np.bool_)
+        self.exit_step = np.full(n, -1, dtype=np.int64)
+        self.exit_velocity = np.full((n, 3), np.nan)
+        self.acc = np.zeros((n, 3))
+        self.ang_acc = np.zeros((n, 3))
+        self.wall_force_per_particle = np.zeros((n, 3))
+        self.n_rebuilds = 0
+        self._dropped_breaks = 0
+        self._surface_energy = float(material.surface_energy)
+        self.centripetal_acceleration = 0.0
+        self.centripetal_centre = np.zeros(3)
+        self.drag_rate = 0.0
+        self._flags = self.options.flags()
+        self._wall_params = wall_parameters(material)
+
+        self.pair_i = np.zeros(0, dtype=np.int64)
+        self.pair_j = np.zeros(0, dtype=np.int64)
+        self.pair_hf = np.zeros((0, N_FLOAT))
+        self.pair_hi = np.zeros((0, N_INT), dtype=np.int64)
+        self.wall_hf = np.zeros((n, N_FLOAT))
+        self.wall_hi = np.zeros((n, N_INT), dtype=np.int64)
+        if contacts is not None:
+            self._set_contacts(contacts)
+        self._ref_positions = self.positions.copy()
+        self._rebuild()
+        self._start_stage()
+
+    # -- parameters that a stage may change --------------------------------
+    @property
+    def surface_energy(self) -> float:
+        """Particle-particle surface energy gamma [J/m^2] now in force."""
+        return self._surface_energy
+
+    @surface_energy.setter
+    def surface_energy(self, value):
+        value = float(value)
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"surface_energy must be >= 0 J/m^2, got {value!r}")
+        self._surface_energy = value
+
+    def _body(self):
+        g = -GRAVITY_M_S2 if self.gravity else 0.0
+        c = self.centripetal_centre
+        return BodyForces(0.0, 0.0, g, float(self.centripetal_acceleration), float(c[0]), float(c[1]),
+                          float(c[2]), float(self.drag_rate))
+
+    def _domain(self):
+        if self.domain is None:
+            return Domain(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        (lx, ly, lz), (hx, hy, hz) = self.domain.lo, self.domain.hi
+        return Domain(True, float(lx), float(ly), float(lz), float(hx), float(hy), float(hz))
+
+    def _pair_params(self):
+        return pair_parameters(self.material, self._surface_energy)
+
+    # -- neighbour list and stage start -------------------------------------
+    def _rebuild(self):
+        (self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
+         dropped) = rebuild(self.positions, self.radii, self.active, self._ref_positions, self.skin,
+                            self.pair_i, self.pair_j, self.pair_hf, self.pair_hi)
+        self._dropped_breaks += int(dropped)
+        self.n_rebuilds += 1
+
+    def _start_stage(self):
+        """Accelerations for the first half kick, and the SPEC 6 resolution warning."""
+        bad, _ = evaluate_forces(
+            self.positions, self.velocities, self.angular_velocities, self.acc, self.ang_acc, self.radii,
+            self.masses, self.inertias, self.active, self.pair_i, self.pair_j, self.pair_hf, self.pair_hi,
+            self._csr_start, self._csr_entries, self.wall_hf, self.wall_hi, self.wall_force_per_particle,
+            self._pair_params(), self._wall_params, self._flags, self.wall, self._body())
+        if bad:
+            self._raise_non_finite()
+        self._check_resolution()
+
+    def _check_resolution(self):
+        k_max = self._max_contact_stiffness()
+        if k_max <= 0:
+            return
+        m_star = 0.5 * self.masses.min()
+        period = 2.0 * math.pi * math.sqrt(m_star / k_max)
+        if self.dt > 0.1 * period:
+            warnings.warn(
+                f"dt = {self.dt:.3e} s resolves the stiffest contact period {period:.3e} s with "
+                f"{period / self.dt:.1f} steps (fewer than 10, SPEC 6); consider dt <= {0.1 * period:.3e} s",
+                StabilityWarning, stacklevel=3)
+
+    def _max_contact_stiffness(self):
+        """Largest normal stiffness k_n [N/m] among current contacts (SPEC 6)."""
+        params = self._pair_params()
+        rows = np.nonzero(self.pair_hi[:, BONDED])[0]
+        if rows.size == 0:
+            return 0.0
+        i, j = self.pair_i[rows], self.pair_j[rows]
+        dist = np.linalg.norm(self.positions[j] - self.positions[i], axis=1)
+        overlap = self.radii[i] + self.radii[j] - dist
+        r_red = self.radii[i] * self.radii[j] / (self.radii[i] + self.radii[j])
+        e_star = params.effective_modulus
+        if params.surface_energy > 0:
+            k = 0.0
+            for a_ov, rr in zip(overlap, r_red):
+                p_c = pull_off_force(params.surface_energy, rr)
+                a0 = zero_load_radius(p_c, rr, e_star)
+                a = jkr_contact_radius(max(a_ov, -critical_overlap(p_c, rr, e_star)), a0, rr)
+                x = (a / a0) ** 1.5
+                k = max(k, 2.0 * e_star * a * (6 * x - 3) / (6 * x - 1))
+            return k
+        return float(np.max(2.0 * e_star * np.sqrt(r_red * np.clip(overlap, 0, None))))
+
+    # -- running ------------------------------------------------------------
+    def run(self, duration, *, progress=False, callback=None, callback_interval=None):
+        """Advance by `duration` seconds of simulated time (rounded to whole steps).
+
+        callback(sim) is called every `callback_interval` seconds of simulated time
+        (rounded to steps) and may return True to stop early. Returns the steps run.
+        """
+        duration = float(duration)
+        if not (math.isfinite(duration) and duration >= 0):
+            raise InputError(f"duration must be >= 0 s, got {duration!r}")
+        n_total = int(round(duration / self.dt))
+        return self.run_steps(n_total, progress=progress, callback=callback,
+                              callback_steps=None if callback_interval is None
+                              else max(1, int(round(callback_interval / self.dt))))
+
+    def run_steps(self, n_steps, *, progress=False, callback=None, callback_steps=None):
+        """Advance by n_steps steps; see `run`."""
+        _num_threads(self.threads)
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=n_steps, unit="step", desc="simulating", leave=False, dynamic_ncols=True)
+        chunk = callback_steps or CHUNK_STEPS
+        done = 0
+        try:
+            while done < n_steps:
+                todo = min(chunk, n_steps - done)
+                self._advance(todo)
+                done += todo
+                if bar is not None:
+                    bar.update(todo)
+                    bar.set_postfix_str(f"t={self.time:.3e} s")
+                if callback is not None and callback(self):
+                    break
+        finally:
+            if bar is not None:
+                bar.close()
+        return done
+
+    def _advance(self, n_steps):
+        (status, steps_done, n_bad, self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start,
+         self._csr_entries, n_rebuilds, dropped) = advance(
+            n_steps, self.step, self.dt, self.positions, self.velocities, self.angular_velocities, self.acc,
+            self.ang_acc, self.radii, self.masses, self.inertias, self.active, self._ref_positions, self.skin,
+            self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
+            self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step, self.exit_velocity,
+            self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._domain())
+        self.step += steps_done
+        self.time = self.step * self.dt
+        self.n_rebuilds += n_rebuilds
+        self._dropped_breaks += dropped
+        if status == STATUS_NON_FINITE:
+            self._raise_non_finite()
+
+    def _raise_non_finite(self):
+        state = np.concatenate([self.positions, self.velocities, self.angular_velocities, self.acc,
+                                self.ang_acc], axis=1)
+        bad = np.nonzero(~np.all(np.isfinite(state), axis=1))[0]
+        first = int(bad[0]) if bad.size else -1
+        raise NumericalInstabilityError(
+            f"non-finite state at step {self.step} (t = {self.time:.6e} s), particle {first} "
+            f"({bad.size} particles affected); reduce dt (now {self.dt:.3e} s) or check the input",
+            step=self.step, particle=first)
+
+    # -- observables --------------------------------------------------------
+    def bonds(self):
+        """Bonded pairs now: dict of arrays i, j, overlap [m], normal_force [N] (P, elastic)."""
+        rows = np.nonzero(self.pair_hi[:, BONDED])[0]
+        i, j = self.pair_i[rows], self.pair_j[rows]
+        dist = np.linalg.norm(self.positions[j] - self.positions[i], axis=1)
+        return {"i": i, "j": j, "overlap": self.radii[i] + self.radii[j] - dist,
+                "normal_force": self.pair_hf[rows, P_PREV].copy()}
+
+    def wall_force(self):
+        """Total force the particles exert on the wall now [N], shape (3,)."""
+        return self.wall_force_per_particle.sum(axis=0)
+
+    def wall_contacts(self):
+        """Boolean (N,): particle in contact with the wall."""
+        return self.wall_hi[:, BONDED] != 0
+
+    @property
+    def bond_break_events(self) -> int:
+        """Number of bond-break events since the start (SPEC 9)."""
+        return self._dropped_breaks + int(self.pair_hi[:, BREAKS].sum())
+
+    def kinetic_energy(self):
+        """Translational and rotational kinetic energy [J] of the active particles."""
+        a = self.active
+        trans = 0.5 * float(np.sum(self.masses[a] * np.sum(self.velocities[a] ** 2, axis=1)))
+        rot = 0.5 * float(np.sum(self.inertias[a] * np.sum(self.angular_velocities[a] ** 2, axis=1)))
+        return trans, rot
+
+    # -- contact state in and out -------------------------------------------
+    def contact_state(self):
+        """Contacts with history (bonded pairs, and wall contacts) as plain arrays."""
+        rows = np.nonzero(self.pair_hi[:, BONDED])[0]
+        return {"pair_i": self.pair_i[rows].copy(), "pair_j": self.pair_j[rows].copy(),
+                "history_f": self.pair_hf[rows].copy(), "history_i": self.pair_hi[rows].copy(),
+                "wall_history_f": self.wall_hf.copy(), "wall_history_i": self.wall_hi.copy()}
+
+    def _set_contacts(self, contacts):
+        n = self.radii.shape[0]
+        i = np.asarray(contacts["pair_i"], dtype=np.int64)
+        j = np.asarray(contacts["pair_j"], dtype=np.int64)
+        hf = np.asarray(contacts["history_f"], dtype=np.float64)
+        hi = np.asarray(contacts["history_i"], dtype=np.int64)
+        if i.shape != j.shape or hf.shape != (i.size, N_FLOAT) or hi.shape != (i.size, N_INT):
+            raise InputError("contacts: pair_i, pair_j, history_f, history_i have inconsistent shapes")
+        if i.size and (i.min() < 0 or j.max() >= n or np.any(i >= j)):
+            raise InputError("contacts: pairs must satisfy 0 <= i < j < N")
+        order = np.argsort(i * n + j, kind="stable")
+        self.pair_i, self.pair_j = i[order], j[order]
+        self.pair_hf, self.pair_hi = hf[order].copy(), hi[order].copy()
+        if "wall_history_f" in contacts:
+            self.wall_hf = np.array(contacts["wall_history_f"], dtype=np.float64).reshape(n, N_FLOAT)
+            self.wall_hi = np.array(contacts["wall_history_i"], dtype=np.int64).reshape(n, N_INT)

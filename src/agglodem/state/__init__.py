@@ -1,0 +1,1 @@
+"""Per-particle arrays and per-contact history."""
