@@ -13,7 +13,9 @@ import numba
 import numpy as np
 
 from .errors import InputError, NumericalInstabilityError
-from .integrate.stepper import STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces, rebuild
+from .neighbours.verlet import particle_pair_index
+from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces, rebuild,
+                                uniform_constants)
 from .physics.contact.model import ContactOptions
 from .physics.contact.normal import critical_overlap, jkr_contact_radius, pull_off_force, zero_load_radius
 from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time, wall_parameters
@@ -108,17 +110,10 @@ class Simulation:
 
         t_r = rayleigh_time(radii.min(), material.density, material.youngs_modulus, material.poisson_ratio)
         self.rayleigh_time = t_r
-        self.dt = 0.1 * t_r if dt is None else float(dt)
-        if not (self.dt > 0 and math.isfinite(self.dt)):
-            raise InputError(f"dt must be positive, got {dt!r}")
-        if self.dt > t_r:
-            raise InputError(
-                f"dt = {self.dt:.3e} s exceeds the Rayleigh time {t_r:.3e} s (SPEC 6): use dt <= {t_r:.3e} s "
-                f"(the paper uses 0.02-0.25 of it)"
-            )
-
         self.time = 0.0
         self.step = 0
+        self._time_origin = (0, 0.0)  # (step, time) where the current dt took effect
+        self.dt = 0.1 * t_r if dt is None else dt
         self.active = np.ones(n, dtype=np.bool_)
         self.exit_step = np.full(n, -1, dtype=np.int64)
         self.exit_velocity = np.full((n, 3), np.nan)
@@ -148,6 +143,23 @@ class Simulation:
 
     # -- parameters that a stage may change --------------------------------
     @property
+    def dt(self) -> float:
+        """Time step [s]; may be changed between runs (SPEC 6 limits apply)."""
+        return self._dt
+
+    @dt.setter
+    def dt(self, value):
+        value = float(value)
+        if not (value > 0 and math.isfinite(value)):
+            raise InputError(f"dt must be positive, got {value!r}")
+        if value > self.rayleigh_time:
+            raise InputError(
+                f"dt = {value:.3e} s exceeds the Rayleigh time {self.rayleigh_time:.3e} s (SPEC 6): "
+                f"use dt <= {self.rayleigh_time:.3e} s (the paper uses 0.02-0.25 of it)")
+        self._dt = value
+        self._time_origin = (self.step, self.time)
+
+    @property
     def surface_energy(self) -> float:
         """Particle-particle surface energy gamma [J/m^2] now in force."""
         return self._surface_energy
@@ -174,6 +186,9 @@ class Simulation:
     def _pair_params(self):
         return pair_parameters(self.material, self._surface_energy)
 
+    def _constants(self):
+        return uniform_constants(self.radii, self.masses, self._pair_params(), self._wall_params, self._flags)
+
     # -- neighbour list and stage start -------------------------------------
     def _rebuild(self):
         (self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
@@ -188,7 +203,7 @@ class Simulation:
             self.positions, self.velocities, self.angular_velocities, self.acc, self.ang_acc, self.radii,
             self.masses, self.inertias, self.active, self.pair_i, self.pair_j, self.pair_hf, self.pair_hi,
             self._csr_start, self._csr_entries, self.wall_hf, self.wall_hi, self.wall_force_per_particle,
-            self._pair_params(), self._wall_params, self._flags, self.wall, self._body())
+            self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._constants())
         if bad:
             self._raise_non_finite()
         self._check_resolution()
@@ -273,9 +288,11 @@ class Simulation:
             self.ang_acc, self.radii, self.masses, self.inertias, self.active, self._ref_positions, self.skin,
             self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
             self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step, self.exit_velocity,
-            self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._domain())
+            self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._domain(),
+            self._constants())
         self.step += steps_done
-        self.time = self.step * self.dt
+        origin_step, origin_time = self._time_origin
+        self.time = origin_time + (self.step - origin_step) * self.dt
         self.n_rebuilds += n_rebuilds
         self._dropped_breaks += dropped
         if status == STATUS_NON_FINITE:
@@ -319,6 +336,36 @@ class Simulation:
         trans = 0.5 * float(np.sum(self.masses[a] * np.sum(self.velocities[a] ** 2, axis=1)))
         rot = 0.5 * float(np.sum(self.inertias[a] * np.sum(self.angular_velocities[a] ** 2, axis=1)))
         return trans, rot
+
+    # -- exact state for checkpoints ----------------------------------------
+    _STATE_ARRAYS = ("positions", "velocities", "angular_velocities", "acc", "ang_acc", "active", "exit_step",
+                     "exit_velocity", "wall_force_per_particle", "pair_i", "pair_j", "pair_hf", "pair_hi",
+                     "wall_hf", "wall_hi", "_ref_positions")
+    _STATE_SCALARS = ("time", "step", "n_rebuilds", "_dropped_breaks", "_surface_energy",
+                      "centripetal_acceleration", "drag_rate", "_dt")
+
+    def checkpoint_state(self):
+        """(arrays, scalars): everything needed to continue bit for bit (see `restore_state`)."""
+        arrays = {name.lstrip("_"): np.array(getattr(self, name), copy=True) for name in self._STATE_ARRAYS}
+        arrays["centripetal_centre"] = self.centripetal_centre.copy()
+        scalars = {name.lstrip("_"): getattr(self, name) for name in self._STATE_SCALARS}
+        scalars["time"] = float(self.time)
+        scalars["time_origin_step"], scalars["time_origin_time"] = self._time_origin
+        return arrays, scalars
+
+    def restore_state(self, arrays, scalars):
+        """Continue from `checkpoint_state()` output (same particles, material and settings)."""
+        n = self.radii.shape[0]
+        if arrays["positions"].shape != (n, 3):
+            raise InputError(f"checkpoint holds {arrays['positions'].shape[0]} particles, this simulation {n}")
+        for name in self._STATE_ARRAYS:
+            setattr(self, name, np.array(arrays[name.lstrip("_")], copy=True))
+        self.centripetal_centre = np.array(arrays["centripetal_centre"], dtype=np.float64)
+        for name in self._STATE_SCALARS:
+            setattr(self, name, type(getattr(self, name))(scalars[name.lstrip("_")]))
+        self.step = int(scalars["step"])
+        self._time_origin = (int(scalars["time_origin_step"]), float(scalars["time_origin_time"]))
+        self._csr_start, self._csr_entries = particle_pair_index(n, self.pair_i, self.pair_j)
 
     # -- contact state in and out -------------------------------------------
     def contact_state(self):

@@ -45,7 +45,8 @@ def test_bond_index_outside_the_particles_is_refused():
 def _two_fragment_state():
     """Fragment 0: particles 0-2 in flight; fragment 1: particles 3-4 on the wall."""
     positions = np.array(
-        [[0.0, 0.0, 10e-6], [4e-6, 0.0, 12e-6], [8e-6, 2e-6, 14e-6], [0.0, 50e-6, 2e-6], [5e-6, 50e-6, 2.4e-6]]
+        [[0.0, 0.0, 10e-6], [4e-6, 0.0, 12e-6], [8e-6, 2e-6, 14e-6], [0.0, 50e-6, 2e-6],
+         [5e-6, 50e-6, 2.4e-6]]  # fmt: skip
     )
     velocities = np.array(
         [[0.1, 0.0, 0.4], [0.1, 0.2, 0.5], [0.0, 0.0, 0.6], [0.0, 0.0, -0.1], [0.0, 0.0, 0.1]]
@@ -63,21 +64,21 @@ def test_table_matches_hand_computed_centre_velocity_and_apex():
     first = table.iloc[0]
     # masses 1 : 2 : 1 -> weights 1/4, 1/2, 1/4
     assert first["size"] == 3
-    assert first["fragment_fraction"] == pytest.approx(0.6, rel=1e-15)
-    assert first["centre_x_m"] == pytest.approx((0 + 8e-6 + 8e-6) / 4, rel=1e-14)
-    assert first["centre_y_m"] == pytest.approx(2e-6 / 4, rel=1e-14)
-    assert first["centre_z_m"] == pytest.approx((10e-6 + 24e-6 + 14e-6) / 4, rel=1e-14)
-    assert first["velocity_z_m_s"] == pytest.approx(0.5, rel=1e-14)
+    assert first["fragment_fraction"] == pytest.approx(0.6, rel=1e-15, abs=0.0)
+    assert first["centre_x_m"] == pytest.approx((0 + 8e-6 + 8e-6) / 4, rel=1e-14, abs=0.0)
+    assert first["centre_y_m"] == pytest.approx(2e-6 / 4, rel=1e-14, abs=0.0)
+    assert first["centre_z_m"] == pytest.approx((10e-6 + 24e-6 + 14e-6) / 4, rel=1e-14, abs=0.0)
+    assert first["velocity_z_m_s"] == pytest.approx(0.5, rel=1e-14, abs=0.0)
     speed = np.sqrt(0.075**2 + 0.1**2 + 0.5**2)
-    assert first["speed_over_v"] == pytest.approx(speed / 2.0, rel=1e-14)
-    assert first["vz_over_v"] == pytest.approx(0.25, rel=1e-14)
+    assert first["speed_over_v"] == pytest.approx(speed / 2.0, rel=1e-14, abs=0.0)
+    assert first["vz_over_v"] == pytest.approx(0.25, rel=1e-14, abs=0.0)
     assert not first["touches_wall"]
     # lowest surface: particle 0 at 10 - 2.5 = 7.5 um (particle 1: 10, particle 2: 11)
-    assert first["z_low_m"] == pytest.approx(7.5e-6, rel=1e-14)
-    assert first["apex_m"] == pytest.approx(7.5e-6 + 0.25 / (2 * G), rel=1e-14)
+    assert first["z_low_m"] == pytest.approx(7.5e-6, rel=1e-14, abs=0.0)
+    assert first["apex_m"] == pytest.approx(7.5e-6 + 0.25 / (2 * G), rel=1e-14, abs=0.0)
     second = table.iloc[1]
     assert second["touches_wall"] and np.isnan(second["apex_m"])
-    assert second["z_low_m"] == pytest.approx(-0.5e-6, rel=1e-12)
+    assert second["z_low_m"] == pytest.approx(-0.5e-6, rel=1e-12, abs=0.0)
 
 
 def test_table_columns_are_named_with_units():
@@ -110,7 +111,7 @@ def test_apex_of_a_rigid_fragment_is_the_same_at_every_instant_of_a_ballistic_fl
         x = positions + velocities * t + 0.5 * np.array([0.0, 0.0, -G]) * t**2
         v = velocities + np.array([0.0, 0.0, -G]) * t
         apexes.append(fragment_properties(labels, x, v, radii, masses, in_flight).apex[0])
-    assert apexes == pytest.approx([apexes[0]] * 3, rel=1e-12)  # rounding of z + v^2/2g
+    assert apexes == pytest.approx([apexes[0]] * 3, rel=1e-12, abs=0.0)  # rounding of z + v^2/2g
 
 
 def test_vectorised_properties_agree_with_a_loop_over_fragments():
@@ -128,7 +129,9 @@ def test_vectorised_properties_agree_with_a_loop_over_fragments():
         m = masses[member]
         assert props.size[f] == member.sum()
         np.testing.assert_allclose(props.centre[f], m @ positions[member] / m.sum(), rtol=1e-12)
-        np.testing.assert_allclose(props.velocity[f], m @ velocities[member] / m.sum(), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(
+            props.velocity[f], m @ velocities[member] / m.sum(), rtol=1e-12, atol=1e-15  # cancellation
+        )
         assert props.touches_wall[f] == wall_contact[member].any()
         assert props.z_low[f] == np.min(positions[member, 2] - radii[member])
     assert np.all(np.diff(props.size) <= 0)

@@ -22,15 +22,15 @@ from agglodem.errors import InputError
 
 def test_coordination_of_a_three_chain_is_four_thirds():
     # contacts per particle 1, 2, 1 (and particle 3 is a lone primary with 0)
-    assert coordination_number(3, [0, 1], [1, 2]) == pytest.approx(4 / 3, rel=1e-15)
-    assert coordination_number(4, [0, 1], [1, 2]) == pytest.approx(1.0, rel=1e-15)
+    assert coordination_number(3, [0, 1], [1, 2]) == pytest.approx(4 / 3, rel=1e-15, abs=0.0)
+    assert coordination_number(4, [0, 1], [1, 2]) == pytest.approx(1.0, rel=1e-15, abs=0.0)
 
 
 def test_coordination_over_members_counts_bonds_leaving_the_selection():
     # bond (1, 2) counts for member 1 although 2 is not a member: (1 + 2) / 2
-    assert coordination_number(4, [0, 1], [1, 2], members=[0, 1]) == pytest.approx(1.5, rel=1e-15)
+    assert coordination_number(4, [0, 1], [1, 2], members=[0, 1]) == pytest.approx(1.5, rel=1e-15, abs=0.0)
     mask = np.array([True, True, False, False])
-    assert coordination_number(4, [0, 1], [1, 2], members=mask) == pytest.approx(1.5, rel=1e-15)
+    assert coordination_number(4, [0, 1], [1, 2], members=mask) == pytest.approx(1.5, rel=1e-15, abs=0.0)
 
 
 def test_coordination_over_no_member_is_refused():
@@ -48,8 +48,8 @@ def test_bond_overlap_is_negative_for_a_stretched_bond():
 def test_broken_off_and_primary_fractions_of_a_known_partition():
     # fragments {0..5} (6), {6, 7} (2), {8}, {9}: f_b = 1 - 6/10, primaries 2/10
     labels = fragment_labels(10, [0, 1, 2, 3, 4, 6], [1, 2, 3, 4, 5, 7])
-    assert broken_off_fraction(labels) == pytest.approx(0.4, rel=1e-15)
-    assert primary_fraction(labels) == pytest.approx(0.2, rel=1e-15)
+    assert broken_off_fraction(labels) == pytest.approx(0.4, rel=1e-15, abs=0.0)
+    assert primary_fraction(labels) == pytest.approx(0.2, rel=1e-15, abs=0.0)
 
 
 def test_intact_agglomerate_has_no_broken_off_particles():
@@ -63,7 +63,7 @@ def test_damage_ratio_counts_reformed_bonds_as_unbroken():
     # (0,1) kept, (1,2) broken, (2,3) broke and re-formed (given as (3,2)), (3,4) broken,
     # (5,6) is new and does not count
     now = ([0, 3, 5], [1, 2, 6])
-    assert damage_ratio(at_impact, now) == pytest.approx(0.5, rel=1e-15)
+    assert damage_ratio(at_impact, now) == pytest.approx(0.5, rel=1e-15, abs=0.0)
 
 
 def test_damage_ratio_is_zero_when_nothing_broke_and_one_when_all_did():
@@ -82,17 +82,19 @@ def test_delta_for_the_default_material_matches_a_hand_calculation():
     # R/gamma = 1.25e-4 = 0.05^3, so (R/gamma)^(5/3) = 0.05^5; E^(2/3) = 10^(16/3).
     expected = 1490 * 0.05**5 * 10 ** (16 / 3)  # = 100.3159...
     delta = delta_parameter(1490.0, 2.5e-6, 1e8, 1.0, 0.02)
-    assert delta == pytest.approx(expected, rel=1e-13)  # power rounding only
-    assert delta == pytest.approx(100.316, rel=1e-5)
-    assert delta_parameter(1490.0, 2.5e-6, 1e8, 3.0, 0.02) == pytest.approx(9 * expected, rel=1e-13)
+    assert delta == pytest.approx(expected, rel=1e-13, abs=0.0)  # power rounding only
+    assert delta == pytest.approx(100.316, rel=1e-5, abs=0.0)
+    assert delta_parameter(1490.0, 2.5e-6, 1e8, 3.0, 0.02) == pytest.approx(9 * expected, rel=1e-13, abs=0.0)
 
 
 def test_normalised_vertical_velocity_plain_and_mass_weighted():
     velocities = np.array([[0.0, 0.0, 1.0], [5.0, 0.0, -0.5], [0.0, 0.0, 0.5]])
     masses = np.array([1.0, 2.0, 1.0])
-    assert normalised_vertical_velocity(velocities, None, 2.0) == pytest.approx(1 / 6, rel=1e-14)
-    assert normalised_vertical_velocity(velocities, masses, 2.0) == pytest.approx(0.5 / 4 / 2, rel=1e-14)
-    assert normalised_vertical_velocity(velocities, None, 2.0, members=[0, 2]) == pytest.approx(0.375, rel=1e-14)
+    assert normalised_vertical_velocity(velocities, None, 2.0) == pytest.approx(1 / 6, rel=1e-14, abs=0.0)
+    weighted = normalised_vertical_velocity(velocities, masses, 2.0)
+    assert weighted == pytest.approx(0.5 / 4 / 2, rel=1e-14, abs=0.0)
+    selected = normalised_vertical_velocity(velocities, None, 2.0, members=[0, 2])
+    assert selected == pytest.approx(0.375, rel=1e-14, abs=0.0)
 
 
 def test_kinetic_energies_use_solid_sphere_inertia():
@@ -100,8 +102,8 @@ def test_kinetic_energies_use_solid_sphere_inertia():
     velocities = np.array([[0.3, 0.0, -0.4], [0.0, 0.0, 0.0]])
     spins = np.array([[0.0, 0.0, 0.0], [1e4, 0.0, 0.0]])
     translational, rotational = kinetic_energies(velocities, spins, [m, m], [r, r])
-    assert translational == pytest.approx(0.5 * m * 0.25, rel=1e-14)
-    assert rotational == pytest.approx(0.5 * 0.4 * m * r**2 * 1e8, rel=1e-14)
+    assert translational == pytest.approx(0.5 * m * 0.25, rel=1e-14, abs=0.0)
+    assert rotational == pytest.approx(0.5 * 0.4 * m * r**2 * 1e8, rel=1e-14, abs=0.0)
 
 
 def test_centre_of_mass_and_its_velocity_are_mass_weighted():

@@ -246,6 +246,8 @@ Step Time KinEng c_cnav c_zmin CPU
     2000      2.2e-06 9.7460524e-12          0.2 1.3550973e-06   0.14198617
 Loop time of 0.142336 on 2 procs for 2000 steps with 200 atoms
 
+99.7% CPU use with 2 MPI tasks x 1 OpenMP threads
+
 MPI task timing breakdown:
 Section |  min time  |  avg time  |  max time  |%varavg| %total
 ---------------------------------------------------------------
@@ -262,6 +264,7 @@ def test_log_parser_reads_loop_time_steps_atoms_and_version():
     assert (parsed["n_procs"], parsed["n_steps"], parsed["n_atoms"]) == (2, 2000, 200)
     assert parsed["particle_steps_per_s"] == pytest.approx(200 * 2000 / 0.142336, rel=1e-15)
     assert parsed["lammps_version"] == "29 Sep 2021 - Update 2"
+    assert parsed["cpu_use_percent"] == 99.7
     assert parsed["breakdown_s"] == {
         "Pair": 0.0037692, "Neigh": 0.066698, "Comm": 0.062702, "Other": 0.004287
     }

@@ -145,7 +145,7 @@ def _bond_arrays(n_particles, bond_i, bond_j):
     bond_i = np.asarray(bond_i, dtype=np.int64)
     bond_j = np.asarray(bond_j, dtype=np.int64)
     if bond_i.shape != bond_j.shape or bond_i.ndim != 1:
-        raise InputError(f"bond_i and bond_j must be 1-D of equal length, got {bond_i.shape} and {bond_j.shape}")
+        raise InputError(f"bond_i and bond_j must be 1-D of equal length, got {bond_i.shape}, {bond_j.shape}")
     if bond_i.size and (min(bond_i.min(), bond_j.min()) < 0 or max(bond_i.max(), bond_j.max()) >= n_particles):
         raise InputError(f"bond indices must lie in [0, {n_particles}), the number of particles")
     return bond_i, bond_j

@@ -40,7 +40,7 @@ def bond_overlaps(positions, radii, bond_i, bond_j):
 def broken_off_fraction(labels):
     """f_b = 1 - N_largest/N, with the largest fragment labelled 0 (SPEC 9)."""
     sizes = fragment_sizes(labels)
-    return 1.0 - sizes[0] / np.size(labels)
+    return float(1.0 - sizes[0] / np.size(labels))
 
 
 def primary_fraction(labels):

@@ -15,10 +15,14 @@ the first sample after it happens:
 
 Early stop (SPEC 8): `decided` says whether the regime of SPEC 10 can no longer change.
 No rule can be proved from sampled kinematics alone, because the tracker cannot see the
-elastic energy stored in the bonds; the rules are therefore conservative, and each
-needs the fragment partition to have stayed unchanged for `settle_time_s`:
+elastic energy stored in the bonds; the rules are therefore conservative, and rules
+2-5 need the fragment partition to have stayed unchanged for `settle_time_s`:
 
-1. Every particle has left the domain: nothing can change (this one needs no settling).
+1. Every particle has left the domain: nothing can change. Or the intact agglomerate
+   has started to leave it (a particle left while it was intact at this or the previous
+   sample): rebound by SPEC 10, and particles outside no longer interact. Bonds cut
+   across the domain boundary as it leaves do not count as breakage: the regime and
+   `result` use f_b = 0 from then on. Neither case needs settling.
 2. Rebound: the agglomerate is intact, in its first flight with apex >= H, and has been
    in flight for `settle_time_s`. It will reach H unless internal vibration breaks a
    bond in flight, which the settling time guards against.
@@ -32,11 +36,13 @@ needs the fragment partition to have stayed unchanged for `settle_time_s`:
 5. Settled: the largest fragment touches the wall and, at every sample for
    `settle_time_s`, the kinetic energy (translation, plus rotation when angular
    velocities are given) plus the potential energy m g (z_i - R_i) of particles in
-   fragments in flight was at most `energy_fraction` of the impact energy M V^2/2.
-   Requiring it over a time excludes the instant of maximum compression, where the
-   kinetic energy passes through a minimum while the energy sits in the bonds. The
-   remaining energy can neither lift the largest fragment nor break many bonds; slowly
-   drifting fragments may still merge, which the settling time makes unlikely.
+   fragments in flight was at most `energy_fraction` of the impact energy M V^2/2 and
+   at most M_largest g pancake_apex_m. The second bound means that, but for the elastic
+   energy the tracker cannot see, the largest fragment cannot rise one diameter off the
+   wall. Requiring both over a time excludes the instant of maximum compression, where
+   the kinetic energy passes through a minimum while the energy sits in the bonds.
+   Slowly drifting fragments may still merge or a weak bond break, which the settling
+   time makes unlikely.
 
 Fragments that would leave through the sides, and intact agglomerates in later flights,
 are not used for early stopping: those runs go to their end time.
@@ -100,6 +106,7 @@ class ImpactTracker:
         self._n_wall_impacts = 0
         self._largest_was_touching = False
         self._left_domain = False
+        self._was_intact = False
         self._any_touch_time = None
         self._largest_touch_time = None
         self._low_energy_since = None
@@ -144,6 +151,8 @@ class ImpactTracker:
             return False, "no sample yet"
         if s["n_active"] == 0:
             return True, f"{self.regime()}: every particle has left the domain"
+        if self._left_domain:
+            return True, f"{self.regime()}: the intact agglomerate is leaving the domain"
         if self._first_contact_time is None:
             return False, "the agglomerate has not touched the wall yet"
         unchanged = self._time - self._partition_since
@@ -153,13 +162,14 @@ class ImpactTracker:
         largest_settled = self._settled_since(self._largest_touch_time)
         if f_b == 0 and self._in_first_flight and self._first_flight_apex >= self.domain_height_m:
             if largest_settled:
-                return True, f"{self.regime()}: intact first flight, apex {self._first_flight_apex:.4g} m >= H"
+                apex = self._first_flight_apex
+                return True, f"{self.regime()}: intact first flight, apex {apex:.4g} m >= H"
         if 0 < f_b < 0.5 and s["largest_escapes"] and largest_settled:
             return True, f"{self.regime()}: the largest fragment (f_b = {f_b:.4g}) leaves through the top"
         if f_b > 0 and s["all_escape"] and self._settled_since(self._any_touch_time):
             return True, f"{self.regime()}: every fragment leaves through the top"
         if self._settled_since(self._low_energy_since):
-            return True, f"{self.regime()}: energy below {self.energy_fraction:g} of impact, largest on the wall"
+            return True, f"{self.regime()}: energy below {self.energy_fraction:g} of impact, largest on wall"
         return False, "the regime may still change"
 
     def regime(self):
@@ -168,7 +178,7 @@ class ImpactTracker:
         if s is None:
             raise InputError("regime() needs at least one sample; call update() first")
         return classify_regime(
-            s["broken_off_fraction"],
+            self._broken_off_fraction(),
             self._first_flight_apex,
             self._left_domain,
             s["largest_touches_wall"],
@@ -184,7 +194,8 @@ class ImpactTracker:
         cor: v_z,com/V of the intact agglomerate at lift-off; first_flight_apex_m [m];
         n_wall_impacts: flight-to-contact transitions of the largest fragment, the first
         contact included; lift_off_time_s, first_contact_time_s [s]; left_domain; and for
-        the latest sample broken_off_fraction and regime (its string value).
+        the latest sample broken_off_fraction (0 once the intact agglomerate left the
+        domain) and regime (its string value).
         """
         s = self._sample
         return {
@@ -194,9 +205,13 @@ class ImpactTracker:
             "lift_off_time_s": self._lift_off_time,
             "first_contact_time_s": self._first_contact_time,
             "left_domain": self._left_domain,
-            "broken_off_fraction": None if s is None else s["broken_off_fraction"],
+            "broken_off_fraction": None if s is None else self._broken_off_fraction(),
             "regime": None if s is None else self.regime().value,
         }
+
+    def _broken_off_fraction(self):
+        """f_b of the latest sample; 0 once the intact agglomerate has left the domain (rule 1)."""
+        return 0.0 if self._left_domain else self._sample["broken_off_fraction"]
 
     def _settled_since(self, start_time):
         """True when `start_time` [s] is set and at least settle_time_s before the latest sample."""
@@ -229,8 +244,9 @@ class ImpactTracker:
             self._largest_touch_time = self._time
         if any_touching:
             self._any_touch_time = self._time
-        if intact and not active.all():
+        if not active.all() and (intact or self._was_intact):
             self._left_domain = True
+        self._was_intact = intact
 
     def _track_energy(self, props, labels, positions, velocities, angular_velocities, radii, masses, active):
         """Start or reset the clock of rule 5 (largest on the wall, energy below threshold)."""
@@ -239,12 +255,15 @@ class ImpactTracker:
             return
         if angular_velocities is None:
             angular_velocities = np.zeros_like(np.asarray(velocities, dtype=np.float64))
-        translational, rotational = kinetic_energies(velocities, angular_velocities, masses, radii, members=active)
+        translational, rotational = kinetic_energies(
+            velocities, angular_velocities, masses, radii, members=active
+        )
         airborne = active & ~props.touches_wall[labels]
         height = np.asarray(positions, dtype=np.float64)[:, 2] - np.asarray(radii, dtype=np.float64)
         potential = self.gravity * float(np.dot(masses[airborne], np.maximum(height[airborne], 0.0)))
         impact_energy = 0.5 * masses.sum() * self.impact_speed**2
-        if translational + rotational + potential <= self.energy_fraction * impact_energy:
+        lift_energy = props.mass[0] * self.gravity * self.pancake_apex_m
+        if translational + rotational + potential <= min(self.energy_fraction * impact_energy, lift_energy):
             if self._low_energy_since is None:
                 self._low_energy_since = self._time
         else:

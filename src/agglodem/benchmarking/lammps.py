@@ -67,6 +67,9 @@ _LOOP_TIME = re.compile(
     r"Loop time of\s+(?P<time>\S+)\s+on\s+(?P<procs>\d+)\s+procs\s+for\s+(?P<steps>\d+)\s+steps"
     r"\s+with\s+(?P<atoms>\d+)\s+atoms"
 )
+_CPU_USE = re.compile(
+    r"^(?P<percent>[0-9.]+)% CPU use with (?P<tasks>\d+) MPI tasks", re.MULTILINE
+)
 _LOG_VERSION = re.compile(r"^LAMMPS \((?P<version>[^)]+)\)", re.MULTILINE)
 _HELP_VERSION = re.compile(r"Massively Parallel Simulator\s*-\s*(?P<version>.+?)\s*$", re.MULTILINE)
 _BREAKDOWN_ROW = re.compile(
@@ -484,7 +487,7 @@ def _tail(text: str, n_lines: int = 30) -> str:
 
 
 def parse_lammps_log(text: str) -> dict:
-    """Loop time, steps, atoms, procs, version and timing breakdown from LAMMPS's log text.
+    """Loop time, steps, atoms, procs, version, CPU use and timing breakdown from a LAMMPS log.
 
     The last ``Loop time of X on N procs for M steps with K atoms`` line is used. Raises
     LammpsError when the text has none.
@@ -501,6 +504,7 @@ def parse_lammps_log(text: str) -> dict:
     breakdown = {
         row.group("section"): float(row.group("avg")) for row in _BREAKDOWN_ROW.finditer(after_loop)
     }
+    cpu_use = _CPU_USE.search(after_loop)
     return {
         "loop_time_s": loop_time,
         "n_steps": n_steps,
@@ -509,6 +513,7 @@ def parse_lammps_log(text: str) -> dict:
         "particle_steps_per_s": n_atoms * n_steps / loop_time if loop_time > 0 else math.inf,
         "lammps_version": version.group("version") if version else None,
         "breakdown_s": breakdown,
+        "cpu_use_percent": float(cpu_use.group("percent")) if cpu_use else None,
     }
 
 
@@ -529,7 +534,9 @@ def run_lammps(
     pinned to one (``OMP_NUM_THREADS=1``). Returns loop_time_s (LAMMPS's "Loop time of"),
     n_steps, n_atoms, n_ranks, particle_steps_per_s (n_atoms·n_steps/loop_time_s),
     lammps_version, breakdown_s (average seconds per section: Pair, Neigh, Comm, ...),
-    wall_time_s (the whole process), command and log_path. Raises LammpsError, with the log tail,
+    cpu_use_percent (LAMMPS's "% CPU use": well under 100 means the ranks were descheduled by
+    other work on the machine, so the timing is not clean), wall_time_s (the whole process),
+    command and log_path. Raises LammpsError, with the log tail,
     when LAMMPS is missing, fails, times out or prints no loop time.
     """
     if isinstance(directory, LammpsCase):
@@ -585,7 +592,7 @@ def run_lammps(
     wall_time = time.perf_counter() - start
 
     text = _log_or(log_path, result.stdout)
-    if result.returncode != 0 or "ERROR" in text and "Loop time of" not in text:
+    if result.returncode != 0 or ("ERROR" in text and "Loop time of" not in text):
         raise LammpsError(
             f"LAMMPS ({' '.join(command)}) failed with exit status {result.returncode} in "
             f"{directory}; log ends:\n{_tail(text + chr(10) + result.stderr)}"

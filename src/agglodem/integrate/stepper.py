@@ -19,7 +19,7 @@ from numba import njit, prange
 
 from .._jit import JIT, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
-from ..physics.contact.model import apply_contact, lever_arm, reset_history
+from ..physics.contact.model import apply_contact, contact_constants, lever_arm
 from ..state.contacts import BONDED
 
 STATUS_DONE = 0
@@ -42,6 +42,39 @@ class BodyForces(NamedTuple):
     cy: float
     cz: float
     drag_rate: float
+
+
+class UniformConstants(NamedTuple):
+    """Per-contact constants shared by every contact when all spheres are alike.
+
+    `uniform` False: the kernels form them per contact from the radii and masses.
+    Pair: R* [m], m* [kg], P_c [N], a0 [m], break and maximum-tension overlaps [m];
+    wall_*: the same for a particle-wall contact (R* = R, m* = m).
+    """
+
+    uniform: bool
+    reduced_radius: float
+    reduced_mass: float
+    pull_off: float
+    zero_load_radius: float
+    break_overlap: float
+    max_tension_overlap: float
+    wall_pull_off: float
+    wall_zero_load_radius: float
+    wall_break_overlap: float
+    wall_max_tension_overlap: float
+
+
+def uniform_constants(radii, masses, pair_params, wall_params, flags):
+    """`UniformConstants` for these spheres (uniform only if all radii and masses are equal)."""
+    uniform = radii.size > 0 and bool(np.all(radii == radii[0]) and np.all(masses == masses[0]))
+    if not uniform:
+        return UniformConstants(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    r, m = float(radii[0]), float(masses[0])
+    r_red, m_red = r * r / (r + r), m * m / (m + m)
+    pc = contact_constants(pair_params.surface_energy, r, r, r_red, pair_params.effective_modulus, flags)
+    wc = contact_constants(wall_params.surface_energy, r, 0.0, r, wall_params.effective_modulus, flags)
+    return UniformConstants(True, r_red, m_red, *pc, *wc)
 
 
 class Domain(NamedTuple):
@@ -80,7 +113,7 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
 
 @njit(**PJIT)
 def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                pair_force, torque_i, torque_j, dt, params, flags):
+                pair_force, torque_i, torque_j, dt, params, flags, consts):
     """Force on i and torques on i and j of every listed pair (SPEC 1, 3-5)."""
     for p in prange(pair_i.shape[0]):
         i = pair_i[p]
@@ -90,8 +123,8 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             torque_i[p, d] = 0.0
             torque_j[p, d] = 0.0
         if not (active[i] and active[j]):
-            if active[i] != active[j] and hi[p, BONDED] != 0:
-                reset_history(hf, hi, p)  # one side left the domain
+            # A particle that left the domain exerts no force; its bonds are frozen, not
+            # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
             continue
         dx = positions[j, 0] - positions[i, 0]
         dy = positions[j, 1] - positions[i, 1]
@@ -110,10 +143,17 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
         vcx = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
         vcy = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
         vcz = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
-        r_red = radii[i] * radii[j] / (radii[i] + radii[j])
-        m_red = masses[i] * masses[j] / (masses[i] + masses[j])
+        if consts.uniform:
+            r_red, m_red = consts.reduced_radius, consts.reduced_mass
+            p_c, a0, brk, mxt = (consts.pull_off, consts.zero_load_radius, consts.break_overlap,
+                                 consts.max_tension_overlap)
+        else:
+            r_red = radii[i] * radii[j] / (radii[i] + radii[j])
+            m_red = masses[i] * masses[j] / (masses[i] + masses[j])
+            p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
+                                                  params.effective_modulus, flags)
         fx, fy, fz, tx, ty, tz, p_el = apply_contact(
-            hf, hi, p, overlap, nx, ny, nz, vcx, vcy, vcz, radii[i], radii[j], r_red, m_red, dt, params, flags
+            hf, hi, p, overlap, nx, ny, nz, vcx, vcy, vcz, r_red, m_red, p_c, a0, brk, mxt, dt, params, flags
         )
         pair_force[p, 0] = fx
         pair_force[p, 1] = fy
@@ -133,7 +173,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
 @njit(**PJIT)
 def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                 csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
-                dt, wall_params, flags, wall_on, body, second_kick):
+                dt, wall_params, flags, wall_on, body, consts, second_kick):
     """Sum forces per particle, add wall and body forces, second half kick.
 
     Returns the number of particles whose state became non-finite.
@@ -179,9 +219,15 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
                 vcx = velocities[i, 0] - li * omegas[i, 1]
                 vcy = velocities[i, 1] + li * omegas[i, 0]
                 vcz = velocities[i, 2]
+                if consts.uniform:
+                    p_c, a0, brk, mxt = (consts.wall_pull_off, consts.wall_zero_load_radius,
+                                         consts.wall_break_overlap, consts.wall_max_tension_overlap)
+                else:
+                    p_c, a0, brk, mxt = contact_constants(wall_params.surface_energy, radii[i], 0.0, radii[i],
+                                                          wall_params.effective_modulus, flags)
                 wx, wy, wz, tx, ty, tz, p_el = apply_contact(
                     wall_hf, wall_hi, i, overlap, 0.0, 0.0, -1.0, vcx, vcy, vcz,
-                    radii[i], 0.0, radii[i], masses[i], dt, wall_params, flags,
+                    radii[i], masses[i], p_c, a0, brk, mxt, dt, wall_params, flags,
                 )
                 fx += wx
                 fy += wy
@@ -261,7 +307,7 @@ def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, h
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
             wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
-            pair_params, wall_params, flags, wall_on, body, domain):
+            pair_params, wall_params, flags, wall_on, body, domain, consts):
     """Run up to n_steps velocity-Verlet steps from step number `step`.
 
     Returns (status, steps_done, n_bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
@@ -287,10 +333,10 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
                 torque_i = np.zeros((pair_i.shape[0], 3))
                 torque_j = np.zeros((pair_i.shape[0], 3))
         pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                    pair_force, torque_i, torque_j, dt, pair_params, flags)
+                    pair_force, torque_i, torque_j, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                           csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
-                          dt, wall_params, flags, wall_on, body, True)
+                          dt, wall_params, flags, wall_on, body, consts, True)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
                     n_rebuilds, dropped)
@@ -300,7 +346,7 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
 @njit(**JIT)
 def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                     pair_i, pair_j, hf, hi, csr_start, csr_entries, wall_hf, wall_hi, wall_force,
-                    pair_params, wall_params, flags, wall_on, body):
+                    pair_params, wall_params, flags, wall_on, body, consts):
     """Accelerations at the start of a stage, with zero slip (dt = 0: no history increment).
 
     Bonds form where alpha >= 0; damping acts on the current velocities.
@@ -311,8 +357,8 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
     torque_i = np.zeros((n_pairs, 3))
     torque_j = np.zeros((n_pairs, 3))
     pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                pair_force, torque_i, torque_j, 0.0, pair_params, flags)
+                pair_force, torque_i, torque_j, 0.0, pair_params, flags, consts)
     bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                       csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
-                      0.0, wall_params, flags, wall_on, body, False)
+                      0.0, wall_params, flags, wall_on, body, consts, False)
     return bad, pair_force

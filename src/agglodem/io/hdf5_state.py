@@ -36,7 +36,7 @@ _RESERVED = "agglodem_"
 _RESERVED_ATTRS = ("created_utc",)
 
 #: Units of the `history_f` columns (FLOAT_COLUMNS order).
-HISTORY_F_COLUMN_UNITS = ("N", "N", "N", "1", "1", "1", "N", "N", "N")
+HISTORY_F_COLUMN_UNITS = ("N", "N", "N", "1", "1", "1", "N", "N", "N", "1")
 assert len(HISTORY_F_COLUMN_UNITS) == N_FLOAT
 
 #: Units used when `units` does not name a dataset; any other dataset needs an explicit unit.

@@ -13,7 +13,8 @@ from numba import njit, prange
 from .._jit import JIT, PJIT
 from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
 
-_OFFSETS = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)], dtype=np.int64)
+#: Use a dense cell table while the grid has at most this many cells per particle.
+DENSE_GRID_CELLS_PER_PARTICLE = 16
 
 
 @njit(**JIT)
@@ -41,33 +42,52 @@ def _cell_keys(positions, active, cell_size):
 
 
 @njit(**JIT)
-def _scan_neighbours(i, positions, radii, active, skin, cells, dims, cell_key, cell_start, order,
-                     pi, pj, base, write):
-    """Count (and with `write`, store from `base`) the partners j > i of particle i."""
-    if not active[i]:
-        return 0
-    n_cells = cell_key.shape[0]
-    m = 0
-    for o in range(27):
-        key = ((cells[i, 0] + 1 + _OFFSETS[o, 0]) * dims[1] + cells[i, 1] + 1 + _OFFSETS[o, 1]) * dims[2] \
-            + cells[i, 2] + 1 + _OFFSETS[o, 2]
-        c = np.searchsorted(cell_key, key)
-        if c >= n_cells or cell_key[c] != key:
-            continue
-        for k in range(cell_start[c], cell_start[c + 1]):
-            j = order[k]
-            if j <= i:
-                continue
-            dx = positions[j, 0] - positions[i, 0]
-            dy = positions[j, 1] - positions[i, 1]
-            dz = positions[j, 2] - positions[i, 2]
-            cut = radii[i] + radii[j] + skin
-            if dx * dx + dy * dy + dz * dz < cut * cut:
-                if write:
-                    pi[base + m] = i
-                    pj[base + m] = j
-                m += 1
-    return m
+def _insertion_sort(values, lo, hi):
+    """Sort values[lo:hi] in place (short runs: a particle's few partners)."""
+    for k in range(lo + 1, hi):
+        v = values[k]
+        m = k - 1
+        while m >= lo and values[m] > v:
+            values[m + 1] = values[m]
+            m -= 1
+        values[m + 1] = v
+
+
+@njit(**JIT)
+def _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, slot, pi, pj,
+               write):
+    """Partners j > i of every particle i of occupied cell c.
+
+    The three cells of a z-column have consecutive keys, so each of the 9
+    neighbouring columns is one run of `order`: read from the dense table, or
+    found by two binary searches per cell (not per particle). Counts into slot[i], or with `write` stores pairs at
+    slot[i] and advances it. Each i lies in one cell: no two threads share a slot.
+    """
+    first = order[cell_start[c]]
+    cx, cy, cz = cells[first, 0] + 1, cells[first, 1] + 1, cells[first, 2] + 1
+    for ox in range(-1, 2):
+        for oy in range(-1, 2):
+            base = ((cx + ox) * dims[1] + cy + oy) * dims[2] + cz
+            if dense_start.shape[0] > 0:
+                lo, hi = dense_start[base - 1], dense_start[base + 2]
+            else:
+                lo = np.searchsorted(sorted_keys, base - 1)
+                hi = np.searchsorted(sorted_keys, base + 1, side="right")
+            for k_i in range(cell_start[c], cell_start[c + 1]):
+                i = order[k_i]
+                for k in range(lo, hi):
+                    j = order[k]
+                    if j <= i:
+                        continue
+                    dx = xs[k, 0] - xs[k_i, 0]
+                    dy = xs[k, 1] - xs[k_i, 1]
+                    dz = xs[k, 2] - xs[k_i, 2]
+                    cut = rs[k_i] + rs[k] + skin
+                    if dx * dx + dy * dy + dz * dz < cut * cut:
+                        if write:
+                            pi[slot[i]] = i
+                            pj[slot[i]] = j
+                        slot[i] += 1
 
 
 @njit(**PJIT)
@@ -98,21 +118,43 @@ def candidate_pairs(positions, radii, active, skin):
             cell_start[c] = k
             c += 1
     cell_start[n_cells] = n
+    # positions and radii in cell order: the inner loop then reads memory in sequence
+    xs = np.empty((n, 3))
+    rs = np.empty(n)
+    for k in range(n):
+        xs[k, :] = positions[order[k], :]
+        rs[k] = radii[order[k]]
+    # dense cell table when the grid is small (a packed agglomerate); else binary search
+    n_grid = dims[0] * dims[1] * dims[2]
+    dense_start = np.zeros(0, dtype=np.int64)
+    if n_grid <= DENSE_GRID_CELLS_PER_PARTICLE * n + 4096:
+        dense_start = np.zeros(n_grid + 1, dtype=np.int64)
+        n_inactive = 0
+        for k in range(n):
+            if sorted_keys[k] < 0:
+                n_inactive += 1
+            else:
+                dense_start[sorted_keys[k] + 1] += 1
+        dense_start[0] = n_inactive
+        for k in range(n_grid):
+            dense_start[k + 1] += dense_start[k]
 
     counts = np.zeros(n, dtype=np.int64)
     dummy = np.zeros(0, dtype=np.int64)
-    for i in prange(n):
-        counts[i] = _scan_neighbours(i, positions, radii, active, skin, cells, dims, cell_key, cell_start,
-                                     order, dummy, dummy, 0, False)
+    for c in prange(n_cells):
+        _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, counts,
+                   dummy, dummy, False)
     offsets = np.zeros(n + 1, dtype=np.int64)
     for i in range(n):
         offsets[i + 1] = offsets[i] + counts[i]
     pi = np.empty(offsets[n], dtype=np.int64)
     pj = np.empty(offsets[n], dtype=np.int64)
+    fill = offsets[:n].copy()
+    for c in prange(n_cells):
+        _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, fill,
+                   pi, pj, True)
     for i in prange(n):
-        m = _scan_neighbours(i, positions, radii, active, skin, cells, dims, cell_key, cell_start,
-                             order, pi, pj, offsets[i], True)
-        pj[offsets[i]:offsets[i] + m] = np.sort(pj[offsets[i]:offsets[i] + m])
+        _insertion_sort(pj, offsets[i], offsets[i + 1])
     return pi, pj
 
 
@@ -155,8 +197,10 @@ def merge_history(n_particles, new_i, new_j, old_i, old_j, old_hf, old_hi):
     hf = np.zeros((m, N_FLOAT))
     hi = np.zeros((m, N_INT), dtype=np.int64)
     carried = np.zeros(n_old, dtype=np.bool_)
-    for r in range(m):
-        s = np.searchsorted(old_keys, out_keys[r])
+    s = 0
+    for r in range(m):  # both key lists are sorted: one pass
+        while s < n_old and old_keys[s] < out_keys[r]:
+            s += 1
         if s < n_old and old_keys[s] == out_keys[r]:
             hf[r, :] = old_hf[s, :]
             hi[r, :] = old_hi[s, :]

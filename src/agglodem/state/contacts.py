@@ -10,6 +10,7 @@ Float columns (`history_f`, float64, shape (n, N_FLOAT)):
   T_STAR             reversal value T* [N] (scalar along u)
   T_2STAR            reversal value T** [N]
   P_PREV             elastic normal force P of the previous step [N] (for Delta P)
+  JKR_ROOT           t = sqrt(a/a0) of the last step, the warm start of the JKR inversion
 
 Int columns (`history_i`, int64, shape (n, N_INT)):
   BONDED             1 while the pair is bonded (JKR) or in contact (Hertz)
@@ -19,9 +20,9 @@ Int columns (`history_i`, int64, shape (n, N_INT)):
   BREAKS             number of bond-break events of this pair so far
 """
 
-FT_X, FT_Y, FT_Z, U_X, U_Y, U_Z, T_STAR, T_2STAR, P_PREV = range(9)
-N_FLOAT = 9
-FLOAT_COLUMNS = ("ft_x", "ft_y", "ft_z", "u_x", "u_y", "u_z", "t_star", "t_2star", "p_prev")
+FT_X, FT_Y, FT_Z, U_X, U_Y, U_Z, T_STAR, T_2STAR, P_PREV, JKR_ROOT = range(10)
+N_FLOAT = 10
+FLOAT_COLUMNS = ("ft_x", "ft_y", "ft_z", "u_x", "u_y", "u_z", "t_star", "t_2star", "p_prev", "jkr_root")
 
 BONDED, PEELED, BRANCH, SLIDING, BREAKS = range(5)
 N_INT = 5

@@ -13,7 +13,7 @@ from numba import njit
 
 from ..._jit import JIT
 from ...errors import InputError
-from ...state.contacts import BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, LOAD, P_PREV, PEELED, SLIDING
+from ...state.contacts import BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING
 from ...state.contacts import T_2STAR, T_STAR, U_X, U_Y, U_Z
 from .damping import normal_damping_force, tangential_damping_coefficient
 from .normal import (
@@ -22,11 +22,14 @@ from .normal import (
     hertz_contact_radius,
     hertz_normal_force,
     jkr_force_from_root,
-    jkr_root,
+    jkr_root_warm,
     pull_off_force,
     zero_load_radius,
 )
 from .tangential import tangential_update
+
+#: t = sqrt(a/a0) when a bond forms at alpha = 0: (2/3)^(1/3).
+BOND_FORMATION_ROOT = (2.0 / 3.0) ** (1.0 / 3.0)
 
 
 class PullOffRadius(IntEnum):
@@ -140,38 +143,41 @@ def reset_history(hf, hi, row):
 
 
 @njit(**JIT)
+def contact_constants(surface_energy, radius_i, radius_j, reduced_radius, effective_modulus, flags):
+    """(P_c [N], a0 [m], break overlap [m], maximum-tension overlap [m]) of a contact (SPEC 3).
+
+    radius_j = 0 marks the wall (R* = R_i). Non-adhesive contacts (gamma = 0) give zeros.
+    """
+    if surface_energy <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    r_ref = reduced_radius
+    if flags.pull_off_radius == 1:
+        r_ref = min(radius_i, radius_j) if radius_j > 0.0 else radius_i
+    p_c = pull_off_force(surface_energy, r_ref)
+    a0 = zero_load_radius(p_c, reduced_radius, effective_modulus)
+    alpha_f = critical_overlap(p_c, reduced_radius, effective_modulus)
+    max_tension = MAX_TENSION_OVERLAP_RATIO * alpha_f
+    return p_c, a0, (-alpha_f if flags.bond_break == 0 else max_tension), max_tension
+
+
+@njit(**JIT)
 def apply_contact(
     hf, hi, row, overlap, nx, ny, nz, vcx, vcy, vcz,
-    radius_i, radius_j, reduced_radius, reduced_mass, dt, params, flags,
+    reduced_radius, reduced_mass, p_c, a0, break_overlap, max_tension_overlap, dt, params, flags,
 ):
     """Evaluate one contact and update its history row in place (SPEC 3-5).
 
     Geometry in: overlap alpha [m], unit normal n (from i to the other body),
-    relative contact velocity v_c of i [m/s] at the half step, radii [m]
-    (radius_j = 0 for the wall), R* [m], m* [kg], dt [s].
+    relative contact velocity v_c of i [m/s] at the half step, R* [m], m* [kg],
+    and the constants of `contact_constants`; dt [s] (0: no slip increment).
     Returns (fx, fy, fz, tx, ty, tz, normal_force): the force on i [N], the whole
     tangential force on i incl. damping (tx, ty, tz) [N] for the torques, and the
     elastic normal force P [N]. All zero if there is no contact.
     """
-    gamma = params.surface_energy
     e_star = params.effective_modulus
-    if gamma > 0.0:
-        r_ref = reduced_radius
-        if flags.pull_off_radius == 1 and radius_j > 0.0:
-            r_ref = min(radius_i, radius_j)
-        elif flags.pull_off_radius == 1:
-            r_ref = radius_i
-        p_c = pull_off_force(gamma, r_ref)
-        alpha_f = critical_overlap(p_c, reduced_radius, e_star)
-        limit = -alpha_f if flags.bond_break == 0 else MAX_TENSION_OVERLAP_RATIO * alpha_f
-    else:
-        p_c = 0.0
-        alpha_f = 0.0
-        limit = 0.0
-
     bonded = hi[row, BONDED] != 0
     if bonded:
-        broken = overlap < limit if p_c > 0.0 else overlap <= 0.0
+        broken = overlap < break_overlap if p_c > 0.0 else overlap <= 0.0
         if broken:
             reset_history(hf, hi, row)
             if p_c > 0.0:
@@ -186,11 +192,12 @@ def apply_contact(
         hi[row, BRANCH] = LOAD
         for c in range(hf.shape[1]):
             hf[row, c] = 0.0
+        hf[row, JKR_ROOT] = BOND_FORMATION_ROOT
 
     # normal force and stiffness (SPEC 3)
     if p_c > 0.0:
-        a0 = zero_load_radius(p_c, reduced_radius, e_star)
-        t = jkr_root(overlap * reduced_radius / (a0 * a0))
+        t = jkr_root_warm(overlap * reduced_radius / (a0 * a0), hf[row, JKR_ROOT])
+        hf[row, JKR_ROOT] = t
         a = a0 * t * t
         p = jkr_force_from_root(t, p_c)
         x = t * t * t
@@ -208,7 +215,7 @@ def apply_contact(
     vtx, vty, vtz = vcx - vn * nx, vcy - vn * ny, vcz - vn * nz
     f_dn = normal_damping_force(params.damping, reduced_mass, k_damp, vn)
 
-    outer = overlap >= MAX_TENSION_OVERLAP_RATIO * alpha_f
+    outer = overlap >= max_tension_overlap
     (ftx, fty, ftz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t) = tangential_update(
         hf[row, FT_X], hf[row, FT_Y], hf[row, FT_Z], hf[row, U_X], hf[row, U_Y], hf[row, U_Z],
         hf[row, T_STAR], hf[row, T_2STAR], hi[row, BRANCH], hi[row, PEELED] != 0,

@@ -87,6 +87,34 @@ def jkr_root(scaled_overlap):
     return t
 
 
+#: Newton is used only where f'(t) = 4t^3 - 2/3 >= this (t >= 0.69, alpha >= -0.21 alpha_F);
+#: nearer tear-off the closed form is used (the root is sqrt(eps)-conditioned there).
+NEWTON_MIN_SLOPE = 0.6
+
+
+@njit(**JIT)
+def jkr_root_warm(scaled_overlap, guess):
+    """The root of `jkr_root`, by Newton from `guess` (last step's t) where that is safe.
+
+    Converges quadratically from a nearby guess (a few iterations per step);
+    falls back to the closed form near tear-off, for a bad guess, or if
+    Newton has not converged to rounding in 8 iterations.
+    """
+    t = guess
+    if t * t * t < (NEWTON_MIN_SLOPE + 2.0 / 3.0) / 4.0:
+        return jkr_root(scaled_overlap)
+    for _ in range(8):
+        t3 = t * t * t
+        slope = 4.0 * t3 - 2.0 / 3.0
+        if slope < NEWTON_MIN_SLOPE:
+            return jkr_root(scaled_overlap)
+        step = (t3 * t - 2.0 / 3.0 * t - scaled_overlap) / slope
+        t -= step
+        if abs(step) <= 4e-16 * t:
+            return t
+    return jkr_root(scaled_overlap)
+
+
 @njit(**JIT)
 def jkr_contact_radius(overlap, zero_load_radius, reduced_radius):
     """JKR contact radius a(alpha) [m] on the branch a >= 6^(-2/3) a0 (SPEC 3)."""

@@ -1,0 +1,554 @@
+"""Normal impact of a prepared agglomerate on the wall (SPEC 8-10).
+
+`impact(agglomerate, velocity, ...)` places the agglomerate a small gap above the
+wall (optionally after a seeded random rotation), gives every primary (0, 0, -V),
+runs with gravity on, samples the measurements of SPEC 9 at a fixed interval,
+classifies the regime (SPEC 10) and writes a run folder:
+
+  config.json      resolved settings, material, contact options, agglomerate source
+  summary.json     the result (written last: its presence marks a finished run)
+  timeseries.h5    the sampled measurements, one dataset per quantity with units
+  fragments.csv    the final fragment table
+  snapshots/       particles_NNNN.vtu, bonds_NNNN.vtu (ParaView; particles.pvd and
+                   bonds.pvd load them as a series) and snapshot_NNNN.h5 (for figures)
+  checkpoint.h5    while running; removed when the run has finished
+
+Every file is written under a temporary name and renamed, so none is ever half-written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import pickle
+import time as wallclock
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..analysis.fragments import fragment_labels, fragment_table
+from ..analysis.measures import (
+    broken_off_fraction,
+    coordination_number,
+    damage_ratio,
+    delta_parameter,
+    kinetic_energies,
+    normalised_vertical_velocity,
+    primary_fraction,
+)
+from ..analysis.tracker import ImpactTracker
+from ..errors import InputError
+from ..io.atomic import atomic_path, atomic_write_json, check_writable_parent
+from ..io.checkpoint import load_checkpoint, save_checkpoint
+from ..io.hdf5_state import write_state
+from ..io.timeseries import TimeSeriesWriter
+from ..io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
+from ..physics.materials import default_time_step
+from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
+from ..state.contacts import FT_X, FT_Z, U_X, U_Z
+
+#: Snapshot times after the first wall contact [s] (paper Figs 3, 4, 8, 9 span 0.2-2345 us).
+DEFAULT_SNAPSHOT_TIMES_S = (0.0, 0.25e-6, 0.5e-6, 1e-6, 2e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 200e-6)
+
+#: Default time simulated after the first wall contact [s].
+DEFAULT_TIME_AFTER_CONTACT_S = 200e-6
+
+TIMESERIES_COLUMNS = {
+    "time_s": "s",
+    "coordination_number": "1",
+    "coordination_number_largest": "1",
+    "n_fragments": "1",
+    "largest_fragment_size": "1",
+    "broken_off_fraction": "1",
+    "primary_fraction": "1",
+    "damage_ratio": "1",
+    "normalised_vertical_velocity": "1",
+    "kinetic_energy_translational_j": "J",
+    "kinetic_energy_rotational_j": "J",
+    "wall_force_z_n": "N",
+    "n_wall_contacts": "1",
+    "bond_break_events": "1",
+    "n_active": "1",
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImpactSettings:
+    """What an impact run does (SPEC 8); SI units, the unit in each docstring.
+
+    velocity: V [m/s], normal to the wall. rotation_seed: seeded random rotation of the
+    agglomerate before impact (None: as prepared). end_time: simulated time [s] from
+    release (None: the approach plus 200 us after first contact). dt [s]: None picks
+    the Table 2 step for V (SPEC 6). gap [m]: lowest surface above the wall at release.
+    sample_interval [s]: time-series interval. snapshot_times [s]: after first contact.
+    early_stop: end once the regime is decided (`ImpactTracker.decided`).
+    settle_time [s], energy_fraction [-]: the tracker's early-stop thresholds.
+    pancake_apex [m]: SPEC 10 `pancake_apex_m` (None: one primary diameter).
+    domain_half_width, domain_height [m]: the SPEC 2 box around the initial centre.
+    checkpoint_interval [s of wall time] between checkpoints. threads: numba threads.
+    """
+
+    velocity: float
+    rotation_seed: int | None = None
+    end_time: float | None = None
+    dt: float | None = None
+    gap: float = 1e-7
+    sample_interval: float = 5e-7
+    snapshot_times: tuple[float, ...] = DEFAULT_SNAPSHOT_TIMES_S
+    early_stop: bool = True
+    settle_time: float = 50e-6
+    energy_fraction: float = 1e-3
+    pancake_apex: float | None = None
+    domain_half_width: float = 0.5e-3
+    domain_height: float = 1e-3
+    checkpoint_interval: float = 120.0
+    threads: int | None = None
+
+    def __post_init__(self):
+        v = self.velocity
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise InputError(f"velocity must be a positive finite speed in m/s, got {v!r}")
+        for name in ("gap", "sample_interval", "settle_time", "domain_half_width", "domain_height"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be positive, got {value!r}")
+        for name in ("end_time", "dt", "pancake_apex"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be positive (or omitted), got {value!r}")
+        if not (0 < self.energy_fraction < 1):
+            raise InputError(f"energy_fraction must be in (0, 1), got {self.energy_fraction!r}")
+        if self.checkpoint_interval < 0:
+            raise InputError(f"checkpoint_interval must be >= 0 s, got {self.checkpoint_interval!r}")
+        if any((not math.isfinite(t)) or t < 0 for t in self.snapshot_times):
+            raise InputError("snapshot_times must be >= 0 s")
+        object.__setattr__(self, "snapshot_times", tuple(sorted(float(t) for t in self.snapshot_times)))
+
+    def to_dict(self):
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise InputError(f"unknown impact settings {sorted(unknown)}")
+        d = dict(d)
+        if "snapshot_times" in d:
+            d["snapshot_times"] = tuple(d["snapshot_times"])
+        return cls(**d)
+
+
+def contact_time_after_release(gap, velocity, gravity=GRAVITY_M_S2):
+    """Time [s] to close `gap` [m] at initial speed V [m/s] under gravity: gap = V t + g t^2 / 2."""
+    return (math.sqrt(velocity * velocity + 2.0 * gravity * gap) - velocity) / gravity
+
+
+def random_rotation(seed):
+    """A uniformly random rotation matrix from `seed` (the paper's random impact points)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.random(random_state=np.random.default_rng(seed)).as_matrix()
+
+
+def place_for_impact(agglomerate, settings):
+    """(positions, contacts): rotated about the centre of mass, centred on x = y = 0,
+    the lowest surface `gap` above the wall; tangential history vectors rotated too."""
+    x = np.array(agglomerate.positions, dtype=np.float64)
+    radii = np.asarray(agglomerate.radii, dtype=np.float64)
+    contacts = {k: np.array(v, copy=True) for k, v in agglomerate.contacts.items()}
+    centre = x.mean(axis=0)  # identical primaries: centroid = centre of mass
+    x -= centre
+    if settings.rotation_seed is not None:
+        rot = random_rotation(settings.rotation_seed)
+        x = x @ rot.T
+        for key in ("history_f", "wall_history_f"):
+            hf = contacts[key]
+            hf[:, FT_X:FT_Z + 1] = hf[:, FT_X:FT_Z + 1] @ rot.T
+            hf[:, U_X:U_Z + 1] = hf[:, U_X:U_Z + 1] @ rot.T
+    x[:, 2] += settings.gap - (x[:, 2] - radii).min()
+    return x, contacts
+
+
+@dataclass
+class ImpactResult:
+    """What an impact run produced: summary (dict), fragments (DataFrame), time series."""
+
+    summary: dict
+    fragments: object
+    timeseries: dict
+    output: Path | None = None
+
+    @property
+    def regime(self):
+        return self.summary["regime"]
+
+
+@dataclass
+class _RunState:
+    """Bookkeeping that must survive a checkpoint along with the simulation state."""
+
+    tracker: ImpactTracker
+    rows: list = field(default_factory=list)
+    next_snapshot: int = 0
+    snapshots_written: list = field(default_factory=list)
+    bonds_at_impact: tuple = ()
+    coordination_initial: float = 0.0
+    wall_time_s: float = 0.0
+    stop_reason: str = ""
+
+
+def _source_digest(agglomerate):
+    h = hashlib.sha256()
+    for arr in (agglomerate.positions, agglomerate.radii):
+        h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+    return h.hexdigest()[:16]
+
+
+class ImpactRun:
+    """One impact, resumable. Use `impact()` unless you need the steps."""
+
+    def __init__(self, agglomerate, settings: ImpactSettings, output=None, *, agglomerate_path=None):
+        self.agglomerate = agglomerate
+        self.settings = settings
+        self.output = None if output is None else Path(output)
+        radius = float(np.min(agglomerate.radii))
+        self.dt = settings.dt if settings.dt is not None else default_time_step(
+            settings.velocity, radius, agglomerate.material)
+        self.contact_time = contact_time_after_release(settings.gap, settings.velocity)
+        self.end_time = (settings.end_time if settings.end_time is not None
+                         else self.contact_time + DEFAULT_TIME_AFTER_CONTACT_S)
+        if self.end_time <= self.contact_time:
+            raise InputError(
+                f"end_time {self.end_time:.3e} s ends before the agglomerate reaches the wall "
+                f"({self.contact_time:.3e} s after release at V = {settings.velocity} m/s): use a later end time")
+        self.pancake_apex = settings.pancake_apex if settings.pancake_apex is not None else 2.0 * radius
+        self.config = {
+            "agglodem_version": __version__,
+            "impact": settings.to_dict(),
+            "dt_s": self.dt,
+            "end_time_s": self.end_time,
+            "contact_time_s": self.contact_time,
+            "pancake_apex_m": self.pancake_apex,
+            "material": agglomerate.material.to_dict(),
+            "surface_energy_j_m2": float(agglomerate.surface_energy),
+            "contact_options": agglomerate.options.to_dict(),
+            "n_particles": int(len(agglomerate.radii)),
+            "agglomerate": {"path": None if agglomerate_path is None else str(agglomerate_path),
+                            "seed": getattr(agglomerate, "seed", None),
+                            "digest": _source_digest(agglomerate)},
+        }
+        positions, contacts = place_for_impact(agglomerate, settings)
+        n = positions.shape[0]
+        velocities = np.zeros((n, 3))
+        velocities[:, 2] = -settings.velocity
+        material = agglomerate.material.with_surface_energy(agglomerate.surface_energy)
+        self.sim = Simulation(
+            positions, agglomerate.radii, velocities, material, angular_velocities=np.zeros((n, 3)),
+            wall=True, gravity=True, dt=self.dt, options=agglomerate.options, contacts=contacts,
+            domain=DomainBox.around((0.0, 0.0), settings.domain_half_width, settings.domain_height),
+            threads=settings.threads)
+        bonds = self.sim.bonds()
+        tracker = ImpactTracker(settings.velocity, domain_height_m=settings.domain_height,
+                                pancake_apex_m=self.pancake_apex, energy_fraction=settings.energy_fraction,
+                                settle_time_s=settings.settle_time)
+        self.state = _RunState(tracker=tracker, bonds_at_impact=(bonds["i"].copy(), bonds["j"].copy()),
+                               coordination_initial=coordination_number(n, bonds["i"], bonds["j"]))
+        self.sample_steps = max(1, int(round(settings.sample_interval / self.dt)))
+        self.total_steps = int(round(self.end_time / self.dt))
+        self.snapshot_steps = [int(round((self.contact_time + t) / self.dt)) for t in settings.snapshot_times]
+
+    # -- output folder ------------------------------------------------------
+    @property
+    def checkpoint_path(self):
+        return None if self.output is None else self.output / "checkpoint.h5"
+
+    def prepare_output(self, *, overwrite=False, resume=False):
+        """Create the run folder; refuse one holding another run unless told (SPEC: no silent clobber)."""
+        if self.output is None:
+            return
+        out = self.output
+        check_writable_parent(out)
+        markers = [p for p in ("summary.json", "checkpoint.h5", "config.json") if (out / p).exists()]
+        if markers and not (overwrite or resume):
+            raise InputError(f"{out} already holds a run ({', '.join(markers)}): pass --overwrite to replace "
+                             f"it or --resume to continue it")
+        if markers and overwrite:
+            for p in ("summary.json", "checkpoint.h5", "checkpoint.h5.prev", "config.json", "timeseries.h5",
+                      "fragments.csv"):
+                (out / p).unlink(missing_ok=True)
+            snaps = out / "snapshots"
+            if snaps.is_dir():
+                for p in snaps.iterdir():
+                    p.unlink()
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "snapshots").mkdir(exist_ok=True)
+        if resume and (out / "config.json").exists():
+            saved = json.loads((out / "config.json").read_text())
+            if _comparable(saved) != _comparable(self.config):
+                raise InputError(f"{out} holds a run with other settings; resume needs the same agglomerate "
+                                 f"and settings (or use --overwrite)")
+        else:
+            atomic_write_json(out / "config.json", self.config)
+
+    def try_resume(self):
+        """Load the checkpoint if there is one; True if the run continues from it."""
+        path = self.checkpoint_path
+        if path is None or not path.exists():
+            return False
+        arrays, attrs, groups = load_checkpoint(path)
+        scalars = json.loads(attrs["simulation_scalars"])
+        self.sim.restore_state(arrays, scalars)
+        self.state = pickle.loads(arrays["run_state"].tobytes())
+        return True
+
+    def write_checkpoint(self):
+        if self.checkpoint_path is None:
+            return
+        arrays, scalars = self.sim.checkpoint_state()
+        arrays["run_state"] = np.frombuffer(pickle.dumps(self.state), dtype=np.uint8)
+        units = {k: "1" for k in arrays if k not in ("positions", "velocities", "angular_velocities")}
+        units.update(acc="m/s^2", ang_acc="rad/s^2", exit_velocity="m/s", wall_force_per_particle="N",
+                     ref_positions="m", centripetal_centre="m")
+        save_checkpoint(self.checkpoint_path, arrays,
+                        {"simulation_scalars": json.dumps(scalars), "config": json.dumps(self.config)},
+                        units=units)
+
+    # -- the run ------------------------------------------------------------
+    def run(self, *, progress=False):
+        """Run (or continue) to the end time or the early stop; returns an `ImpactResult`."""
+        sim, st, s = self.sim, self.state, self.settings
+        if sim.step == 0:
+            self._sample()
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=self.total_steps, initial=sim.step, unit="step", dynamic_ncols=True,
+                       desc=f"impact V={s.velocity:g} m/s")
+        last_checkpoint = wallclock.monotonic()
+        started = wallclock.monotonic() - st.wall_time_s
+        try:
+            while sim.step < self.total_steps and not st.stop_reason:
+                next_sample = (sim.step // self.sample_steps + 1) * self.sample_steps
+                target = min(next_sample, self.total_steps)
+                if st.next_snapshot < len(self.snapshot_steps):
+                    target = min(target, max(self.snapshot_steps[st.next_snapshot], sim.step + 1))
+                before = sim.step
+                sim.run_steps(target - sim.step)
+                while (st.next_snapshot < len(self.snapshot_steps)
+                       and sim.step >= self.snapshot_steps[st.next_snapshot]):
+                    self._snapshot()
+                    st.next_snapshot += 1
+                if sim.step % self.sample_steps == 0 or sim.step >= self.total_steps:
+                    self._sample()
+                    decided, reason = st.tracker.decided()
+                    if s.early_stop and decided:
+                        st.stop_reason = f"early stop: {reason}"
+                st.wall_time_s = wallclock.monotonic() - started
+                if bar is not None:
+                    bar.update(sim.step - before)
+                    bar.set_postfix_str(f"t={sim.time * 1e6:.2f} us")
+                if (self.checkpoint_path is not None and not st.stop_reason
+                        and wallclock.monotonic() - last_checkpoint >= s.checkpoint_interval):
+                    self.write_checkpoint()
+                    last_checkpoint = wallclock.monotonic()
+        finally:
+            if bar is not None:
+                bar.close()
+        if not st.stop_reason:
+            st.stop_reason = "end time reached"
+        st.wall_time_s = wallclock.monotonic() - started
+        return self._finish()
+
+    def _measure(self):
+        """One row of the SPEC 9 measurements, and the labels and bonds it used."""
+        sim = self.sim
+        n = sim.radii.shape[0]
+        bonds = sim.bonds()
+        bi, bj = bonds["i"], bonds["j"]
+        labels = fragment_labels(n, bi, bj)
+        largest = labels == 0
+        trans, rot = kinetic_energies(sim.velocities, sim.angular_velocities, sim.masses, sim.radii,
+                                      members=sim.active)
+        impact_i, impact_j = self.state.bonds_at_impact
+        row = {
+            "time_s": sim.time,
+            "coordination_number": coordination_number(n, bi, bj),
+            "coordination_number_largest": coordination_number(n, bi, bj, members=largest),
+            "n_fragments": int(labels.max()) + 1,
+            "largest_fragment_size": int(np.count_nonzero(largest)),
+            "broken_off_fraction": broken_off_fraction(labels),
+            "primary_fraction": primary_fraction(labels),
+            "damage_ratio": damage_ratio((impact_i, impact_j), (bi, bj)) if impact_i.size else 0.0,
+            "normalised_vertical_velocity": normalised_vertical_velocity(
+                sim.velocities, None, self.settings.velocity),
+            "kinetic_energy_translational_j": trans,
+            "kinetic_energy_rotational_j": rot,
+            "wall_force_z_n": float(sim.wall_force()[2]),
+            "n_wall_contacts": int(np.count_nonzero(sim.wall_contacts())),
+            "bond_break_events": sim.bond_break_events,
+            "n_active": int(np.count_nonzero(sim.active)),
+        }
+        return row, labels, bonds
+
+    def _sample(self):
+        sim = self.sim
+        row, labels, bonds = self._measure()
+        self.state.rows.append(row)
+        self.state.tracker.update(sim.time, sim.positions, sim.velocities, sim.radii, sim.masses, sim.active,
+                                  bonds["i"], bonds["j"], sim.wall_contacts(),
+                                  angular_velocities=sim.angular_velocities)
+
+    def contact_forces(self):
+        """Total contact force on each particle [N], (N, 3): m (a - g) (no other body force acts)."""
+        sim = self.sim
+        g = np.array([0.0, 0.0, -GRAVITY_M_S2])
+        return sim.masses[:, None] * (sim.acc - g)
+
+    def _snapshot(self):
+        if self.output is None:
+            return
+        sim, st = self.sim, self.state
+        k = len(st.snapshots_written)
+        bonds = sim.bonds()
+        n = sim.radii.shape[0]
+        labels = fragment_labels(n, bonds["i"], bonds["j"])
+        force = np.linalg.norm(self.contact_forces(), axis=1)
+        force[~sim.active] = 0.0
+        coordination = np.bincount(bonds["i"], minlength=n) + np.bincount(bonds["j"], minlength=n)
+        snap = self.output / "snapshots"
+        write_particles_vtu(snap / f"particles_{k:04d}.vtu", sim.positions, sim.radii, point_data={
+            "velocity_m_s": sim.velocities, "contact_force_n": force, "fragment_id": labels,
+            "coordination": coordination, "active": sim.active})
+        write_bonds_vtu(snap / f"bonds_{k:04d}.vtu", sim.positions, bonds["i"], bonds["j"], cell_data={
+            "normal_force_n": bonds["normal_force"], "tensile": bonds["normal_force"] < 0,
+            "overlap_m": bonds["overlap"]})
+        write_state(snap / f"snapshot_{k:04d}.h5", "snapshot", {
+            "positions": sim.positions, "radii": sim.radii, "velocities": sim.velocities,
+            "contact_force": force, "fragment_id": labels, "bond_i": bonds["i"], "bond_j": bonds["j"],
+            "bond_normal_force": bonds["normal_force"], "active": sim.active,
+        }, attrs={"time_s": sim.time, "time_after_contact_s": sim.time - self.contact_time},
+            units={"contact_force": "N", "fragment_id": "1", "bond_i": "1", "bond_j": "1",
+                   "bond_normal_force": "N", "active": "1"})
+        st.snapshots_written.append((sim.time, k))
+        for kind in ("particles", "bonds"):
+            write_pvd(snap / f"{kind}.pvd", [(t, f"{kind}_{i:04d}.vtu") for t, i in st.snapshots_written])
+
+    def _finish(self):
+        sim, st, s = self.sim, self.state, self.settings
+        if not st.rows or st.rows[-1]["time_s"] != sim.time:
+            self._sample()
+        row, labels, bonds = self._measure()
+        table = fragment_table(labels, sim.positions, sim.velocities, sim.radii, sim.masses, sim.wall_contacts(),
+                               s.velocity, active=sim.active)
+        tracked = st.tracker.result()
+        material = self.agglomerate.material
+        radius = float(np.min(sim.radii))
+        summary = {
+            "regime": tracked["regime"],
+            "velocity_m_s": s.velocity,
+            "surface_energy_j_m2": float(self.agglomerate.surface_energy),
+            "n_particles": int(sim.radii.shape[0]),
+            "broken_off_fraction": tracked["broken_off_fraction"],
+            "primary_fraction": row["primary_fraction"],
+            "largest_fragment_size": row["largest_fragment_size"],
+            "n_fragments": row["n_fragments"],
+            "damage_ratio": row["damage_ratio"],
+            "bond_break_events": row["bond_break_events"],
+            "delta": delta_parameter(material.density, radius, material.youngs_modulus, s.velocity,
+                                     self.agglomerate.surface_energy) if self.agglomerate.surface_energy > 0
+            else math.inf,
+            "coefficient_of_restitution": tracked["cor"] if row["broken_off_fraction"] == 0 else None,
+            "first_flight_apex_m": tracked["first_flight_apex_m"],
+            "n_wall_impacts": tracked["n_wall_impacts"],
+            "first_contact_time_s": tracked["first_contact_time_s"],
+            "lift_off_time_s": tracked["lift_off_time_s"],
+            "left_domain": tracked["left_domain"],
+            "coordination_number_initial": st.coordination_initial,
+            "coordination_number_final": row["coordination_number"],
+            "coordination_number_final_largest": row["coordination_number_largest"],
+            "simulated_time_s": sim.time,
+            "steps": sim.step,
+            "dt_s": self.dt,
+            "wall_time_s": st.wall_time_s,
+            "particle_steps_per_s": sim.step * sim.radii.shape[0] / st.wall_time_s if st.wall_time_s > 0 else None,
+            "stop_reason": st.stop_reason,
+            "rotation_seed": s.rotation_seed,
+            "contact_options": self.agglomerate.options.to_dict(),
+            "agglodem_version": __version__,
+        }
+        series = {k: np.array([r[k] for r in st.rows]) for k in TIMESERIES_COLUMNS}
+        if self.output is not None:
+            self._snapshot()
+            with TimeSeriesWriter(self.output / "timeseries.h5", TIMESERIES_COLUMNS,
+                                  attrs={"velocity_m_s": s.velocity,
+                                         "surface_energy_j_m2": float(self.agglomerate.surface_energy),
+                                         "contact_time_s": self.contact_time}) as writer:
+                for r in st.rows:
+                    writer.append(**r)
+            with atomic_path(self.output / "fragments.csv") as tmp:
+                table.to_csv(tmp, index=False)
+            atomic_write_json(self.output / "summary.json", summary)
+            for p in (self.checkpoint_path, self.checkpoint_path.with_name("checkpoint.h5.prev")):
+                p.unlink(missing_ok=True)
+        return ImpactResult(summary=summary, fragments=table, timeseries=series, output=self.output)
+
+
+def _comparable(config):
+    """The parts of a config that must match for a resume (not paths or versions)."""
+    c = dict(config)
+    c.pop("agglodem_version", None)
+    agg = dict(c.pop("agglomerate", {}))
+    agg.pop("path", None)
+    impact = dict(c.pop("impact", {}))
+    impact.pop("threads", None)
+    impact.pop("checkpoint_interval", None)
+    return json.dumps({**c, "agglomerate": agg, "impact": impact}, sort_keys=True)
+
+
+def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=None, overwrite=False,
+           resume=False, progress=False, **settings):
+    """Drop an agglomerate on the wall at `velocity` [m/s]; see `ImpactSettings` for settings.
+
+    agglomerate: an `Agglomerate` or the path of an agglomerate file. output: a run folder
+    (None: nothing written). resume: continue from the folder's checkpoint (or return the
+    finished result). Returns an `ImpactResult`.
+    """
+    path = None
+    if isinstance(agglomerate, (str, Path)):
+        from .agglomerate import load_agglomerate
+
+        path = Path(agglomerate).resolve()
+        agglomerate = load_agglomerate(path)
+    cfg = ImpactSettings(velocity=velocity, rotation_seed=rotation_seed, end_time=end_time, **settings)
+    run = ImpactRun(agglomerate, cfg, output, agglomerate_path=path)
+    if output is not None:
+        out = Path(output)
+        if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():
+            return load_result(out)
+        run.prepare_output(overwrite=overwrite, resume=resume)
+        if resume:
+            run.try_resume()
+    return run.run(progress=progress)
+
+
+def load_result(run_dir):
+    """An `ImpactResult` from a finished run folder."""
+    import pandas as pd
+
+    from ..io.timeseries import read_timeseries
+
+    run_dir = Path(run_dir)
+    summary_path = run_dir / "summary.json"
+    if not summary_path.exists():
+        raise InputError(f"{run_dir} holds no finished run (no summary.json)")
+    summary = json.loads(summary_path.read_text())
+    table = pd.read_csv(run_dir / "fragments.csv")
+    series = read_timeseries(run_dir / "timeseries.h5").columns
+    return ImpactResult(summary=summary, fragments=table, timeseries=series, output=run_dir)
+
+
+__all__ = ["ImpactSettings", "ImpactResult", "ImpactRun", "impact", "load_result", "place_for_impact"]
