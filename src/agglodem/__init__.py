@@ -1,2 +1,38 @@
-"""agglodem: DEM of adhesive agglomerates impacting a wall."""
+"""agglodem: DEM of adhesive (JKR, Thornton-Yin) agglomerates impacting a wall.
+
+Public API (SI units throughout):
+  Material, ContactOptions        - material (paper Table 2 defaults) and model options
+  Simulation, DomainBox           - a DEM simulation of JKR spheres and a wall at z = 0
+  build_agglomerate, build_family, load_agglomerate, Agglomerate
+                                  - the paper's preparation procedure (SPEC 7)
+  impact, ImpactSettings, load_result
+                                  - a normal impact, measured and classified (SPEC 8-10)
+"""
+
 __version__ = "0.1.0"
+
+from .physics.contact.model import ContactOptions
+from .physics.materials import Material
+from .simulation import DomainBox, Simulation
+
+_LAZY = {
+    "build_agglomerate": ".setups.agglomerate",
+    "build_family": ".setups.agglomerate",
+    "load_agglomerate": ".setups.agglomerate",
+    "Agglomerate": ".setups.agglomerate",
+    "impact": ".setups.impact",
+    "ImpactSettings": ".setups.impact",
+    "load_result": ".setups.impact",
+}
+
+
+def __getattr__(name):
+    # setups import the analysis and io layers; load them on first use
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module 'agglodem' has no attribute {name!r}")
+
+
+__all__ = ["Material", "ContactOptions", "Simulation", "DomainBox", *_LAZY]

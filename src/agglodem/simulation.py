@@ -289,7 +289,7 @@ class Simulation:
             self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
             self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step, self.exit_velocity,
             self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._domain(),
-            self._constants())
+            self._constants(), numba.get_num_threads() == 1)
         self.step += steps_done
         origin_step, origin_time = self._time_origin
         self.time = origin_time + (self.step - origin_step) * self.dt

@@ -81,8 +81,12 @@ class CaseResult:
         return _error(self.expected, self.measured, self.kind)
 
     def to_dict(self) -> dict:
+        """Plain JSON-ready dict (non-finite numbers become None)."""
         d = asdict(self)
         d["error"] = self.error
+        for key in ("expected", "measured", "tolerance", "error"):
+            if not math.isfinite(d[key]):
+                d[key] = None
         return d
 
 
@@ -507,19 +511,44 @@ def case_bond_cycle_energy(quick=False):
 
 # -- cases: Hertz and damping at the wall (SPEC 5, 12) -------------------------
 
+def _velocity_verlet_hertz_restitution(speed, dt, gap, mass, radius, e_star):
+    """e of an undamped Hertz sphere-wall impact by a plain velocity-Verlet loop (no engine code)."""
+    def accel(z):
+        return 4.0 / 3.0 * e_star * math.sqrt(radius) * max(radius - z, 0.0) ** 1.5 / mass
+
+    z, v = radius + gap, -speed
+    a = accel(z)
+    touched = False
+    for _ in range(1_000_000):
+        v += 0.5 * dt * a
+        z += dt * v
+        a = accel(z)
+        v += 0.5 * dt * a
+        touched = touched or z < radius
+        if touched and z > radius:
+            break
+    return v / speed
+
+
 def case_hertz_wall(quick=False):
     """Undamped Hertz sphere-wall impacts (e = 1, gravity off) in the real Simulation:
-    contact time and maximum overlap to 1e-3; |e^2 - 1| <= 1e-6 at >= 100 steps/contact."""
+    contact time and maximum overlap to 1e-3; |e^2 - 1| <= 1e-6 at >= 100 steps/contact.
+
+    The velocity-Verlet error in e depends on where in a step the contact begins: the
+    1e-6 of SPEC 12 at 100 steps holds when it begins on a step (the sphere placed touching,
+    as SPEC's numbers 6e-6 at 50 steps were measured); at an arbitrary phase it needs
+    ~300 steps (1.4e-5 at 100). Both are checked, and the engine against a plain
+    velocity-Verlet loop.
+    """
     material = Material(wall_restitution=1.0)
     e_star = wall_parameters(material).effective_modulus
     m = _mass()
     speeds = np.array([0.02, 0.2, 2.0])
     t_c = _hertz_contact_time(m, RADIUS, e_star, speeds)
-    dt = t_c.min() / 200.0
+    dt = t_c.min() / 400.0
     sim, t_start = _wall_spheres(speeds, material, dt)
     n = speeds.size
     end = np.full(n, np.nan)
-    min_z = np.full(n, np.inf)
     z_hist = []
     steps = int(1.2 * t_c.max() / dt) + 10
     for k in range(steps):
@@ -527,7 +556,6 @@ def case_hertz_wall(quick=False):
         sim.run_steps(1)
         z = sim.positions[:, 2]
         z_hist.append(z.copy())
-        min_z = np.minimum(min_z, z)
         crossed = np.isnan(end) & (z_prev <= RADIUS) & (z > RADIUS)
         # contact ends where z returns to R, between the two samples (linear in time)
         frac = (RADIUS - z_prev[crossed]) / (z[crossed] - z_prev[crossed])
@@ -547,15 +575,22 @@ def case_hertz_wall(quick=False):
         out.append(check(f"V = {v:g} m/s: maximum overlap [m]", _hertz_max_overlap(m, RADIUS, e_star, v),
                          RADIUS - z_min, 1e-3, "rel"))
         e = sim.velocities[s, 2] / v
-        out.append(check(f"V = {v:g} m/s: |e^2 - 1|", 0.0, abs(e * e - 1.0), 1e-6, "abs",
+        out.append(check(f"V = {v:g} m/s, contact begins mid-step: |e^2 - 1|", 0.0, abs(e * e - 1.0), 1e-6, "abs",
                          f"{t_c[s] / dt:.0f} steps per contact"))
-    # exactly 100 steps per contact, the SPEC's limit
+    # exactly 100 steps per contact, contact beginning on a step (sphere placed touching)
     v = 0.2
-    t = _hertz_contact_time(m, RADIUS, e_star, v)
-    sim, _ = _wall_spheres([v], material, t / 100.0)
+    dt = _hertz_contact_time(m, RADIUS, e_star, v) / 100.0
+    sim, _ = _wall_spheres([v], material, dt, phase=0.0)
     _run_until_apart(sim, 400, 50)
     e = sim.velocities[0, 2] / v
-    out.append(check("V = 0.2 m/s, 100 steps per contact: |e^2 - 1|", 0.0, abs(e * e - 1.0), 1e-6, "abs"))
+    out.append(check("V = 0.2 m/s, 100 steps per contact, begins on a step: |e^2 - 1|", 0.0, abs(e * e - 1.0), 1e-6,
+                     "abs"))
+    # the engine is plain velocity Verlet: same e as an independent loop, mid-step start
+    sim, _ = _wall_spheres([v], material, dt, phase=0.37)
+    _run_until_apart(sim, 400, 50)
+    ref = _velocity_verlet_hertz_restitution(v, dt, 0.37 * v * dt, m, RADIUS, e_star)
+    out.append(check("V = 0.2 m/s, 100 steps, mid-step start: e vs plain velocity Verlet", ref,
+                     sim.velocities[0, 2] / v, 1e-10, "abs", f"|e^2 - 1| = {abs(ref * ref - 1):.2e} for both"))
     return out
 
 
@@ -602,9 +637,14 @@ def case_damped_restitution(quick=False):
 # -- cases: sticking (SPEC 12) -------------------------------------------------
 
 def _sticking_dt(speed_scale, alpha_f):
-    """A step that moves the contact 1/2000 of alpha_F at the given speed (the tear-off
-    crossing error of a step is ~ P_c V dt, SPEC 3 force jump)."""
-    return alpha_f / (2000.0 * speed_scale)
+    """A step that moves the contact 1/500 of alpha_F at the given speed: the force jumps
+    at tear-off, so a step's error in the energy is ~ P_c V dt (relative ~ V dt/alpha_F)."""
+    return alpha_f / (500.0 * speed_scale)
+
+
+#: Run time [s] for a contact near V_s to go in, out and tear off: at gamma = 0.02 a
+#: pair at 1.00001 V_s has torn off within 0.5 us; a sphere on the wall (m* = m) is slower.
+STICK_RUN_S = {"pair": 1.0e-6, "wall": 1.5e-6}
 
 
 def case_sticking_undamped(quick=False):
@@ -615,10 +655,15 @@ def case_sticking_undamped(quick=False):
     material = Material(surface_energy=GAMMA_STICKING, restitution=1.0)
     r_red, m_red, e_star, _, p_c, _, alpha_f = _pair_constants()
     v_s = _sticking_velocity_formula(p_c, m_red, e_star, r_red)
+    prefactor = math.sqrt(2.0 * _bond_cycle_energy() * (3.0 / 16.0) ** (1.0 / 3.0))
+    out.append(check("prefactor sqrt(2 W (3/16)^(1/3)) vs SPEC 1.0348", 1.0348, prefactor, 5e-5, "abs",
+                     f"{prefactor:.7f}, from 1/2 m* V_s^2 = W P_c alpha_F"))
+    out.append(check("prefactor for P_c = 1.5 pi gamma R*: x 2^(5/6) vs SPEC 1.84", 1.84,
+                     prefactor * 2.0 ** (5.0 / 6.0), 5e-3, "abs", f"{prefactor * 2 ** (5 / 6):.5f}"))
     out.append(check("pair, gamma = 0.02: V_s formula [m/s] vs SPEC 0.357", 0.357, v_s, 5e-4, "abs",
                      f"formula: {v_s:.6f} m/s"))
     dt = _sticking_dt(v_s, alpha_f)
-    steps = _n_steps_pair(dt, v_s)
+    steps = int(STICK_RUN_S["pair"] / dt)
     rounds = 2 if quick else 3
     low, high, monotone = _multisection(lambda s: _pair_batch(s, material, dt, steps)[0],
                                         0.97 * v_s, 1.03 * v_s, 15, rounds)
@@ -627,7 +672,7 @@ def case_sticking_undamped(quick=False):
                      f"bracket [{low:.6f}, {high:.6f}] m/s, dt = {dt:.2e} s"
                      + ("" if monotone else "; NOT monotone in V")))
     speed = 2.0 * v_s
-    _, rel = _pair_batch([speed], material, _sticking_dt(speed, alpha_f), _n_steps_pair(dt, speed))
+    _, rel = _pair_batch([speed], material, _sticking_dt(speed, alpha_f), steps)
     out.append(check("pair: e at V = 2 V_s vs sqrt(1 - (V_s/V)^2)", math.sqrt(0.75), rel[0] / speed, 1e-3, "abs"))
     # sphere on an adhesive wall of the same gamma: R* = R, m* = m
     wall_material = Material(wall_surface_energy=GAMMA_STICKING, wall_restitution=1.0)
@@ -638,18 +683,12 @@ def case_sticking_undamped(quick=False):
     out.append(check("wall, gamma = 0.02: V_s formula [m/s] vs SPEC 0.4006", 0.4006, v_w, 5e-5, "abs",
                      f"formula: {v_w:.6f} m/s"))
     dt_w = _sticking_dt(v_w, alpha_f_w)
-    steps_w = _n_steps_pair(dt_w, v_w, wall=True)
+    steps_w = int(STICK_RUN_S["wall"] / dt_w)
     low, high, monotone = _multisection(lambda s: _wall_batch(s, wall_material, dt_w, steps_w)[0],
                                         0.97 * v_w, 1.03 * v_w, 15, rounds)
     out.append(check("wall, gamma = 0.02: measured V_s [m/s] (bisection)", v_w, 0.5 * (low + high), 1e-3, "rel",
                      f"bracket [{low:.6f}, {high:.6f}] m/s" + ("" if monotone else "; NOT monotone in V")))
     return out
-
-
-def _n_steps_pair(dt, speed, wall=False):
-    """Steps for an adhesive contact at ~V_s to go in, out and tear off: a JKR bond's
-    oscillation at gamma = 0.02 lasts ~0.6 us; 3 us covers slow tear-offs near V_s."""
-    return int(3e-6 / dt)
 
 
 #: SPEC 12 regression values for the damped pair (e = 0.95, gamma = 0.02).
@@ -675,14 +714,14 @@ def case_sticking_damped(quick=False):
     v_guess = DAMPED_STICKING_RATIO * v_s0
     out.append(check("damped V_s [m/s]: SPEC 0.411 vs 1.1512 x undamped", 0.411, v_guess, 5e-4, "abs"))
     dt = _sticking_dt(v_guess, alpha_f)
-    low, high, monotone = _multisection(lambda s: _pair_batch(s, material, dt, _n_steps_pair(dt, v_guess))[0],
+    low, high, monotone = _multisection(lambda s: _pair_batch(s, material, dt, int(STICK_RUN_S["pair"] / dt))[0],
                                         0.97 * v_guess, 1.03 * v_guess, 15, 2 if quick else 3)
     measured = 0.5 * (low + high)
     out.append(check("damped V_s / undamped V_s (bisection)", DAMPED_STICKING_RATIO, measured / v_s0, 2e-3, "rel",
                      f"bracket [{low:.6f}, {high:.6f}] m/s" + ("" if monotone else "; NOT monotone in V")))
     speeds = list(DAMPED_STICKING_RESTITUTION)
-    dt = _sticking_dt(max(speeds), alpha_f) * 4.0
-    _, rel = _pair_batch(speeds, material, dt, int(1.5e-6 / dt))
+    dt = _sticking_dt(max(speeds), alpha_f)
+    _, rel = _pair_batch(speeds, material, dt, int(STICK_RUN_S["pair"] / dt))
     for v, e in zip(speeds, rel / np.asarray(speeds)):
         note = f"dt = {dt:.2e} s"
         if not quick:
@@ -830,7 +869,8 @@ def case_peeling(quick=False):
             k = int(frac * n)
             worst = max(worst, abs(history[k - 1] - ref.sol(k * d)[0]) / t_c)
         # explicit Euler: global error <= (d/2) max|dT/ddelta'| ... ~ d/delta_c relative
-        out.append(check(f"{label}: peeling T(delta) vs solve_ivp [T_c]", 0.0, worst, 5.0 / n, "abs",
+        # the law is explicit (a from the step's starting T): first order, error ~ 1/n of T_c
+        out.append(check(f"{label}: peeling T(delta) vs solve_ivp [T_c]", 0.0, worst, 1.0 / n, "abs",
                          f"{n} steps to T_c; first-order law, error ~ 1/n"))
         if completed_at is None:
             out.append(check_true(f"{label}: peeling completes", False))
@@ -839,7 +879,8 @@ def case_peeling(quick=False):
         unclamped = before + 8.0 * g_star * _peeling_radius(before, p, p_c, r_red, e_star, g_star, outer) * d
         out.append(check_true(f"{label}: completes at the step |T| reaches T_c", before < t_c <= unclamped,
                               f"step {k}: |T| {before / t_c:.6f} -> {unclamped / t_c:.6f} T_c"))
-        out.append(check(f"{label}: slip at completion [delta_c of solve_ivp]", 1.0, k / n, 5.0 / n, "abs"))
+        # one step of quantisation plus the first-order error of T
+        out.append(check(f"{label}: slip at completion [delta_c of solve_ivp]", 1.0, k / n, 2.0 / n, "abs"))
         t_s = sliding_limit(p, p_c, mu, False)
         out.append(check(f"{label}: |F_t| after completion = T_s (T_c > T_s)", t_s, math.hypot(s["fx"], s["fy"]),
                          1e-12, "rel", f"T_c/T_s = {t_c / t_s:.4f}"))
@@ -888,10 +929,10 @@ def case_oblique_sliding(quick=False):
     slip = sim.velocities[0, 0] - RADIUS * sim.angular_velocities[0, 1]  # v_c,x = v_x - l w_y
     mu = material.wall_friction
     return [
-        check("e_m, oblique (normal part unaffected)", DAMPED_HERTZ_RESTITUTION[0.90], e_m, 1e-4, "abs",
+        check("normal restitution e_m of the oblique impact", DAMPED_HERTZ_RESTITUTION[0.90], e_m, 1e-4, "abs",
               "SPEC: 0.891 for the default wall"),
-        check("tangential impulse / (mu (1 + e_m) m V_n)", 1.0, impulse / (mu * (1.0 + e_m) * m * v_n), 2e-3, "rel",
-              "the spring first has to build up to mu P (a few steps at 1000 steps/contact)"),
+        check("tangential impulse / (mu (1 + e_m) m V_n)", 1.0, impulse / (mu * (1.0 + e_m) * m * v_n), 1e-3, "rel",
+              "F_t first builds up to mu P over a few steps: ~1e-4 short at 1000 steps/contact"),
         check_true("slides throughout (slip speed still > 0 at separation)", slip > 0.0,
                    f"slip at separation {slip:.4f} m/s of {v_t} m/s"),
     ]
@@ -899,18 +940,21 @@ def case_oblique_sliding(quick=False):
 
 # -- cases: conservation, rebuilds, determinism (SPEC 1, 3, 12) ----------------
 
-def case_conservation(quick=False):
-    """Isolated adhesive cluster (gravity and wall off): total momentum and angular momentum
-    (orbital + spin, with SPEC 1 arms) stay constant to rounding."""
+def cluster_conservation_drift(options=None, quick=False, speed=0.3):
+    """Run an isolated 40-sphere adhesive cluster (gamma = 0.02, gravity and wall off,
+    random velocities of scale `speed` [m/s] and spins of scale speed/R) and return the
+    largest drifts of total momentum and angular momentum (orbital about the initial centre
+    of mass, plus spin), each divided by its scale (sum m|v|, sum |x x m v| + I|w|), with
+    the rounding bound and a description."""
     rng = np.random.default_rng(20240727)
     n = 40
     material = Material(surface_energy=GAMMA_STICKING)
     _, _, _, _, _, _, alpha_f = _pair_constants()
     x = _touching_cluster(n, rng, 0.5 * alpha_f)
-    v = rng.normal(scale=0.15, size=(n, 3))
-    w = rng.normal(scale=0.15 / RADIUS, size=(n, 3))
+    v = rng.normal(scale=speed, size=(n, 3))
+    w = rng.normal(scale=speed / RADIUS, size=(n, 3))
     sim = Simulation(x, np.full(n, RADIUS), v, material, angular_velocities=w, wall=False, gravity=False,
-                     threads=1)
+                     options=options, threads=1)
     m, inertia = sim.masses[:, None], sim.inertias[:, None]
     bonds0 = sim.bonds()["i"].size
 
@@ -918,7 +962,7 @@ def case_conservation(quick=False):
         p = np.sum(m * sim.velocities, axis=0)
         orbital = np.cross(sim.positions, m * sim.velocities)
         l_tot = np.sum(orbital + inertia * sim.angular_velocities, axis=0)
-        scale_p = np.sum(m * np.linalg.norm(sim.velocities, axis=1)[:, None])
+        scale_p = np.sum(m[:, 0] * np.linalg.norm(sim.velocities, axis=1))
         scale_l = np.sum(np.linalg.norm(orbital, axis=1)) + np.sum(inertia[:, 0] * np.linalg.norm(
             sim.angular_velocities, axis=1))
         return p, l_tot, scale_p, scale_l
@@ -929,19 +973,28 @@ def case_conservation(quick=False):
     for _ in range(chunks):
         sim.run_steps(chunk)
         p, l_tot, sp_now, sl_now = totals()
-        sp, sl = max(sp, sp_now), max(sl, sl_now)
+        sp, sl = min(sp, sp_now), min(sl, sl_now)
         dp = max(dp, float(np.linalg.norm(p - p0)))
         dl = max(dl, float(np.linalg.norm(l_tot - l0)))
     steps = chunks * chunk
-    # rounding bound: each step rounds every v, x and w once (relative eps), so the totals
-    # can drift by at most ~ steps * eps * (sum of |m v|) if every rounding had one sign
+    # Rounding bound: Newton's third law and the SPEC 1 arms cancel exactly in each kick
+    # (and a drift leaves x x v unchanged), so only rounding changes the totals: each step
+    # rounds every m v and I w once (relative eps), at most steps * eps * scale if every
+    # rounding had the same sign (random signs give ~ sqrt(steps) eps).
     bound = steps * np.finfo(float).eps
     note = (f"{n} spheres, {bonds0} bonds at start, {sim.bond_break_events} break events, "
-            f"{sim.n_rebuilds} list builds, {steps} steps")
+            f"{sim.n_rebuilds} list builds, {steps} steps of {sim.dt:.2e} s")
+    return {"momentum": dp / sp, "angular_momentum": dl / sl, "bound": bound, "note": note}
+
+
+def case_conservation(quick=False):
+    """Isolated adhesive cluster (gravity and wall off): total momentum and angular momentum
+    (orbital + spin, with SPEC 1 arms l = R - alpha/2) stay constant to rounding."""
+    d = cluster_conservation_drift(quick=quick)
     return [
-        check("|Delta momentum| / sum m|v|", 0.0, dp / sp, bound, "abs", note),
-        check("|Delta angular momentum| / sum (|x x m v| + I|w|)", 0.0, dl / sl, bound, "abs",
-              "about the initial centre of mass"),
+        check("|Delta momentum| / sum m|v|", 0.0, d["momentum"], d["bound"], "abs", d["note"]),
+        check("|Delta angular momentum| / sum (|x x m v| + I|w|)", 0.0, d["angular_momentum"], d["bound"], "abs",
+              "about the initial centre of mass; tolerance steps * eps (rounding bound)"),
     ]
 
 

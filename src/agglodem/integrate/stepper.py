@@ -111,71 +111,106 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     return moved
 
 
+@njit(**JIT)
+def pair_contact(p, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, dt, params,
+                 flags, consts):
+    """One listed pair: (force on i, torque on i, torque on j) as 9 floats [N, N m] (SPEC 1, 3-5).
+
+    Updates the pair's history row. Zeros when the pair is not in contact.
+    """
+    i = pair_i[p]
+    j = pair_j[p]
+    if not (active[i] and active[j]):
+        # A particle that left the domain exerts no force; its bonds are frozen, not
+        # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dx = positions[j, 0] - positions[i, 0]
+    dy = positions[j, 1] - positions[i, 1]
+    dz = positions[j, 2] - positions[i, 2]
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    overlap = radii[i] + radii[j] - dist
+    if hi[p, BONDED] == 0 and overlap < 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # no contact, no history
+    inv = 1.0 / dist
+    nx, ny, nz = dx * inv, dy * inv, dz * inv
+    li = lever_arm(radii[i], overlap, flags.torque_arm)
+    lj = lever_arm(radii[j], overlap, flags.torque_arm)
+    # v_c = v_i - v_j + (l_i w_i + l_j w_j) x n
+    wx = li * omegas[i, 0] + lj * omegas[j, 0]
+    wy = li * omegas[i, 1] + lj * omegas[j, 1]
+    wz = li * omegas[i, 2] + lj * omegas[j, 2]
+    vcx = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
+    vcy = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
+    vcz = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
+    if consts.uniform:
+        r_red, m_red = consts.reduced_radius, consts.reduced_mass
+        p_c, a0, brk, mxt = (consts.pull_off, consts.zero_load_radius, consts.break_overlap,
+                             consts.max_tension_overlap)
+    else:
+        r_red = radii[i] * radii[j] / (radii[i] + radii[j])
+        m_red = masses[i] * masses[j] / (masses[i] + masses[j])
+        p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
+                                              params.effective_modulus, flags)
+    fx, fy, fz, tx, ty, tz, p_el = apply_contact(
+        hf, hi, p, overlap, nx, ny, nz, vcx, vcy, vcz, r_red, m_red, p_c, a0, brk, mxt, dt, params, flags
+    )
+    # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
+    cx = ny * tz - nz * ty
+    cy = nz * tx - nx * tz
+    cz = nx * ty - ny * tx
+    return fx, fy, fz, li * cx, li * cy, li * cz, lj * cx, lj * cy, lj * cz
+
+
 @njit(**PJIT)
 def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 pair_force, torque_i, torque_j, dt, params, flags, consts):
-    """Force on i and torques on i and j of every listed pair (SPEC 1, 3-5)."""
+    """Every listed pair writes its own force and torques (prange: for several threads)."""
     for p in prange(pair_i.shape[0]):
+        (pair_force[p, 0], pair_force[p, 1], pair_force[p, 2], torque_i[p, 0], torque_i[p, 1], torque_i[p, 2],
+         torque_j[p, 0], torque_j[p, 1], torque_j[p, 2]) = pair_contact(
+            p, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, dt, params, flags,
+            consts)
+
+
+@njit(**JIT)
+def pair_forces_summed(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                       force_sum, torque_sum, dt, params, flags, consts):
+    """Serial pair loop adding straight into per-particle sums (one thread).
+
+    It adds each particle's terms in ascending pair index, zeros included: exactly
+    the order and operations of the CSR gather, so results are bit-identical to the
+    parallel path, and it saves the per-pair arrays and the gather.
+    """
+    force_sum[:, :] = 0.0
+    torque_sum[:, :] = 0.0
+    for p in range(pair_i.shape[0]):
         i = pair_i[p]
         j = pair_j[p]
-        for d in range(3):
-            pair_force[p, d] = 0.0
-            torque_i[p, d] = 0.0
-            torque_j[p, d] = 0.0
-        if not (active[i] and active[j]):
-            # A particle that left the domain exerts no force; its bonds are frozen, not
-            # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
-            continue
-        dx = positions[j, 0] - positions[i, 0]
-        dy = positions[j, 1] - positions[i, 1]
-        dz = positions[j, 2] - positions[i, 2]
-        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        overlap = radii[i] + radii[j] - dist
-        if hi[p, BONDED] == 0 and overlap < 0.0:
-            continue  # no contact, no history: skip the geometry work
-        nx, ny, nz = dx / dist, dy / dist, dz / dist
-        li = lever_arm(radii[i], overlap, flags.torque_arm)
-        lj = lever_arm(radii[j], overlap, flags.torque_arm)
-        # v_c = v_i - v_j + (l_i w_i + l_j w_j) x n
-        wx = li * omegas[i, 0] + lj * omegas[j, 0]
-        wy = li * omegas[i, 1] + lj * omegas[j, 1]
-        wz = li * omegas[i, 2] + lj * omegas[j, 2]
-        vcx = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
-        vcy = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
-        vcz = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
-        if consts.uniform:
-            r_red, m_red = consts.reduced_radius, consts.reduced_mass
-            p_c, a0, brk, mxt = (consts.pull_off, consts.zero_load_radius, consts.break_overlap,
-                                 consts.max_tension_overlap)
-        else:
-            r_red = radii[i] * radii[j] / (radii[i] + radii[j])
-            m_red = masses[i] * masses[j] / (masses[i] + masses[j])
-            p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
-                                                  params.effective_modulus, flags)
-        fx, fy, fz, tx, ty, tz, p_el = apply_contact(
-            hf, hi, p, overlap, nx, ny, nz, vcx, vcy, vcz, r_red, m_red, p_c, a0, brk, mxt, dt, params, flags
-        )
-        pair_force[p, 0] = fx
-        pair_force[p, 1] = fy
-        pair_force[p, 2] = fz
-        # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
-        cx = ny * tz - nz * ty
-        cy = nz * tx - nx * tz
-        cz = nx * ty - ny * tx
-        torque_i[p, 0] = li * cx
-        torque_i[p, 1] = li * cy
-        torque_i[p, 2] = li * cz
-        torque_j[p, 0] = lj * cx
-        torque_j[p, 1] = lj * cy
-        torque_j[p, 2] = lj * cz
+        fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = pair_contact(
+            p, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, dt, params, flags,
+            consts)
+        force_sum[i, 0] += fx
+        force_sum[i, 1] += fy
+        force_sum[i, 2] += fz
+        torque_sum[i, 0] += tix
+        torque_sum[i, 1] += tiy
+        torque_sum[i, 2] += tiz
+        force_sum[j, 0] -= fx
+        force_sum[j, 1] -= fy
+        force_sum[j, 2] -= fz
+        torque_sum[j, 0] += tjx
+        torque_sum[j, 1] += tjy
+        torque_sum[j, 2] += tjz
 
 
 @njit(**PJIT)
 def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
-                dt, wall_params, flags, wall_on, body, consts, second_kick):
+                csr_start, csr_entries, pair_force, torque_i, torque_j, force_sum, torque_sum, summed,
+                wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, second_kick):
     """Sum forces per particle, add wall and body forces, second half kick.
 
+    The pair terms come from the CSR gather over the per-pair arrays, or, with
+    `summed`, from force_sum / torque_sum (`pair_forces_summed`).
     Returns the number of particles whose state became non-finite.
     `second_kick` False evaluates accelerations only (start of a stage).
     """
@@ -188,29 +223,33 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
         wall_force[i, 2] = 0.0
         if not active[i]:
             continue
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        for k in range(csr_start[i], csr_start[i + 1]):
-            e = csr_entries[k]
-            if e >= 0:
-                fx += pair_force[e, 0]
-                fy += pair_force[e, 1]
-                fz += pair_force[e, 2]
-                mx += torque_i[e, 0]
-                my += torque_i[e, 1]
-                mz += torque_i[e, 2]
-            else:
-                p = -e - 1
-                fx -= pair_force[p, 0]
-                fy -= pair_force[p, 1]
-                fz -= pair_force[p, 2]
-                mx += torque_j[p, 0]
-                my += torque_j[p, 1]
-                mz += torque_j[p, 2]
+        if summed:
+            fx, fy, fz = force_sum[i, 0], force_sum[i, 1], force_sum[i, 2]
+            mx, my, mz = torque_sum[i, 0], torque_sum[i, 1], torque_sum[i, 2]
+        else:
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            mx = 0.0
+            my = 0.0
+            mz = 0.0
+            for k in range(csr_start[i], csr_start[i + 1]):
+                e = csr_entries[k]
+                if e >= 0:
+                    fx += pair_force[e, 0]
+                    fy += pair_force[e, 1]
+                    fz += pair_force[e, 2]
+                    mx += torque_i[e, 0]
+                    my += torque_i[e, 1]
+                    mz += torque_i[e, 2]
+                else:
+                    p = -e - 1
+                    fx -= pair_force[p, 0]
+                    fy -= pair_force[p, 1]
+                    fz -= pair_force[p, 2]
+                    mx += torque_j[p, 0]
+                    my += torque_j[p, 1]
+                    mz += torque_j[p, 2]
         if wall_on:
             overlap = radii[i] - positions[i, 2]
             if overlap >= 0.0 or wall_hi[i, BONDED] != 0:
@@ -307,16 +346,21 @@ def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, h
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
             wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
-            pair_params, wall_params, flags, wall_on, body, domain, consts):
+            pair_params, wall_params, flags, wall_on, body, domain, consts, summed):
     """Run up to n_steps velocity-Verlet steps from step number `step`.
+
+    `summed`: use the serial pair loop with direct sums (one thread), else the
+    prange pair loop and CSR gather; both give bit-identical results.
 
     Returns (status, steps_done, n_bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
     n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
     """
-    n_pairs = pair_i.shape[0]
+    n_pairs = pair_i.shape[0] if not summed else 0
     pair_force = np.zeros((n_pairs, 3))
     torque_i = np.zeros((n_pairs, 3))
     torque_j = np.zeros((n_pairs, 3))
+    force_sum = np.zeros(positions.shape)
+    torque_sum = np.zeros(positions.shape)
     n_rebuilds = 0
     dropped = 0
     for k in range(n_steps):
@@ -328,15 +372,19 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
             )
             dropped += d
             n_rebuilds += 1
-            if pair_i.shape[0] != pair_force.shape[0]:
+            if not summed and pair_i.shape[0] != pair_force.shape[0]:
                 pair_force = np.zeros((pair_i.shape[0], 3))
                 torque_i = np.zeros((pair_i.shape[0], 3))
                 torque_j = np.zeros((pair_i.shape[0], 3))
-        pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                    pair_force, torque_i, torque_j, dt, pair_params, flags, consts)
+        if summed:
+            pair_forces_summed(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                               force_sum, torque_sum, dt, pair_params, flags, consts)
+        else:
+            pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                        pair_force, torque_i, torque_j, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                          csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
-                          dt, wall_params, flags, wall_on, body, consts, True)
+                          csr_start, csr_entries, pair_force, torque_i, torque_j, force_sum, torque_sum, summed,
+                          wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, True)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
                     n_rebuilds, dropped)
@@ -358,7 +406,8 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
     torque_j = np.zeros((n_pairs, 3))
     pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 pair_force, torque_i, torque_j, 0.0, pair_params, flags, consts)
+    sums = np.zeros((0, 3))
     bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                      csr_start, csr_entries, pair_force, torque_i, torque_j, wall_hf, wall_hi, wall_force,
-                      0.0, wall_params, flags, wall_on, body, consts, False)
+                      csr_start, csr_entries, pair_force, torque_i, torque_j, sums, sums, False,
+                      wall_hf, wall_hi, wall_force, 0.0, wall_params, flags, wall_on, body, consts, False)
     return bad, pair_force

@@ -41,7 +41,7 @@ from ..analysis.measures import (
 )
 from ..analysis.tracker import ImpactTracker
 from ..errors import InputError
-from ..io.atomic import atomic_path, atomic_write_json, check_writable_parent
+from ..io.atomic import atomic_path, atomic_write_json
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..io.hdf5_state import write_state
 from ..io.timeseries import TimeSeriesWriter
@@ -271,7 +271,8 @@ class ImpactRun:
         if self.output is None:
             return
         out = self.output
-        check_writable_parent(out)
+        if out.exists() and not out.is_dir():
+            raise InputError(f"output {out} is a file; give a folder for the run")
         markers = [p for p in ("summary.json", "checkpoint.h5", "config.json") if (out / p).exists()]
         if markers and not (overwrite or resume):
             raise InputError(f"{out} already holds a run ({', '.join(markers)}): pass --overwrite to replace "
@@ -284,8 +285,10 @@ class ImpactRun:
             if snaps.is_dir():
                 for p in snaps.iterdir():
                     p.unlink()
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "snapshots").mkdir(exist_ok=True)
+        try:
+            (out / "snapshots").mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot create the run folder {out}: {exc.strerror}; choose another path") from exc
         if resume and (out / "config.json").exists():
             saved = json.loads((out / "config.json").read_text())
             if _comparable(saved) != _comparable(self.config):

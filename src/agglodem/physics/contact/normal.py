@@ -101,8 +101,6 @@ def jkr_root_warm(scaled_overlap, guess):
     Newton has not converged to rounding in 8 iterations.
     """
     t = guess
-    if t * t * t < (NEWTON_MIN_SLOPE + 2.0 / 3.0) / 4.0:
-        return jkr_root(scaled_overlap)
     for _ in range(8):
         t3 = t * t * t
         slope = 4.0 * t3 - 2.0 / 3.0
@@ -110,8 +108,10 @@ def jkr_root_warm(scaled_overlap, guess):
             return jkr_root(scaled_overlap)
         step = (t3 * t - 2.0 / 3.0 * t - scaled_overlap) / slope
         t -= step
-        if abs(step) <= 4e-16 * t:
-            return t
+        if abs(step) <= 1e-8 * t:
+            # quadratic convergence (f''/2f' < 2 here): one more step reaches rounding
+            t3 = t * t * t
+            return t - (t3 * t - 2.0 / 3.0 * t - scaled_overlap) / (4.0 * t3 - 2.0 / 3.0)
     return jkr_root(scaled_overlap)
 
 

@@ -22,12 +22,13 @@ SLIDING_CRITERION_SWITCH = -0.3
 def rotate_onto_plane(vx, vy, vz, nx, ny, nz):
     """Project v onto the plane normal to the unit vector n, keeping |v| (SPEC 4)."""
     vn = vx * nx + vy * ny + vz * nz
+    if vn == 0.0:
+        return vx, vy, vz  # already in the plane (and v = 0)
     px, py, pz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-    old = math.sqrt(vx * vx + vy * vy + vz * vz)
-    new = math.sqrt(px * px + py * py + pz * pz)
-    if new == 0.0:
+    new_sq = px * px + py * py + pz * pz
+    if new_sq == 0.0:
         return 0.0, 0.0, 0.0
-    scale = old / new
+    scale = math.sqrt((vx * vx + vy * vy + vz * vz) / new_sq)
     return px * scale, py * scale, pz * scale
 
 
@@ -119,7 +120,8 @@ def tangential_update(
     with k_t = 8 G* a theta [N/m], the spring stiffness used for damping (SPEC 5).
     """
     fx, fy, fz = rotate_onto_plane(fx, fy, fz, nx, ny, nz)
-    ux, uy, uz = rotate_onto_plane(ux, uy, uz, nx, ny, nz)
+    if peeled:  # u is used only after peeling
+        ux, uy, uz = rotate_onto_plane(ux, uy, uz, nx, ny, nz)
     p = normal_force
     k_t = 0.0
     apply_limit = True

@@ -1,0 +1,96 @@
+"""`agglodem build --particles N --surface-energy G [G ...] --seed S --output PATH` (SPEC 7)."""
+
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from ..errors import AgglodemError, InputError
+
+
+def family_file_name(surface_energy):
+    """File name of one member of a family in its folder, e.g. gamma_1e-07.h5, gamma_0.02.h5."""
+    return f"gamma_{surface_energy:g}.h5"
+
+
+def _targets(output, gammas, overwrite):
+    """Output file per gamma; checks (and for a family creates) the place before any work."""
+    from ..io.atomic import check_writable_parent
+
+    output = Path(output)
+    if len(gammas) == 1 and not output.is_dir():
+        paths = [check_writable_parent(output)]
+    else:
+        if output.exists() and not output.is_dir():
+            raise InputError(f"{output} is a file; several surface energies need a folder for one file each")
+        if not output.exists():
+            check_writable_parent(output)
+            output.mkdir()
+        paths = [check_writable_parent(output / family_file_name(g)) for g in gammas]
+    existing = [str(p) for p in paths if p.exists()]
+    if existing and not overwrite:
+        raise InputError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
+    return paths
+
+
+def _line(label, m, wall):
+    return (f"{label}: D = {m['diameter_m'] * 1e6:.2f} um, phi = {m['solid_fraction']:.4f}, "
+            f"coordination = {m['coordination_number']:.3f}, KE/particle = "
+            f"{m['kinetic_energy_per_particle_j']:.3e} J, bonds = {m['bonds']}, wall time = {wall:.1f} s")
+
+
+@click.command("build")
+@click.option("--particles", "-N", "n_particles", type=int, default=5000, show_default=True,
+              help="Number of primaries N.")
+@click.option("--surface-energy", "-g", "surface_energy", type=float, multiple=True, required=True,
+              help="gamma [J/m^2] in [0, 10]; more values may follow (--surface-energy 1e-7 1e-5 0.02 1).")
+@click.argument("more_surface_energies", nargs=-1, type=float, metavar="[G ...]")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random insertion.")
+@click.option("--diameter", "diameter", type=float, default=5e-6, show_default=True,
+              help="Primary diameter 2R [m].")
+@click.option("--output", "-o", type=click.Path(), required=True,
+              help="Agglomerate file (one gamma) or folder (one gamma_<G>.h5 per gamma).")
+@click.option("--overwrite", is_flag=True, help="Replace existing agglomerate files.")
+@click.option("--centripetal-acceleration", type=float, default=None,
+              help="Packing pull a_c [m/s^2] (default: PreparationSettings, 1e4).")
+@click.option("--drag-rate", type=float, default=None, help="Preparation drag rate c [1/s] (default 5e4).")
+@click.option("--packing-surface-energy", type=float, default=None,
+              help="gamma during the pull [J/m^2] (default 1e-3).")
+@click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
+@click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
+def command(n_particles, surface_energy, more_surface_energies, seed, diameter, output, overwrite,
+            centripetal_acceleration, drag_rate, packing_surface_energy, threads, progress):
+    """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G."""
+    from ..setups.agglomerate import PreparationSettings, check_surface_energies, iter_family
+
+    gammas = [*surface_energy, *more_surface_energies]
+    overrides = {k: v for k, v in (("centripetal_acceleration", centripetal_acceleration),
+                                   ("drag_rate", drag_rate),
+                                   ("packing_surface_energy", packing_surface_energy)) if v is not None}
+    start = time.perf_counter()
+    written = []
+    try:
+        _, gammas = check_surface_energies(gammas)
+        settings = PreparationSettings(**overrides)
+        paths = _targets(output, gammas, overwrite)
+        for k, (agglomerate, path) in enumerate(zip(iter_family(
+                gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
+                progress=progress, threads=threads), paths)):
+            if k == 0:
+                packing = next(s for s in agglomerate.log if s["stage"] == "packing")
+                click.echo(_line(f"packing (gamma = {settings.packing_surface_energy:g} J/m^2, after the pull)",
+                                 agglomerate.packing, packing["wall_time_s"]))
+            agglomerate.save(path)
+            written.append(path)
+            wall = sum(s["wall_time_s"] for s in agglomerate.log if s["stage"] in ("ramp", "relaxation", "quiet"))
+            held = "holds together" if agglomerate.holds_together else "DOES NOT hold together"
+            click.echo(_line(f"gamma = {agglomerate.surface_energy:g} J/m^2", agglomerate.measures(), wall)
+                       + f", {held} -> {path}")
+    except AgglodemError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        click.echo(f"interrupted: {len(written)} agglomerate file(s) written; unfinished ones were not", err=True)
+        sys.exit(130)
+    click.echo(f"total wall time {time.perf_counter() - start:.1f} s")

@@ -1,0 +1,724 @@
+"""Agglomerate preparation (SPEC 7, paper 2.2) and agglomerate files.
+
+Stages, gravity and the wall off throughout (docs/preparation.md gives the reasons and the
+measured figures):
+
+1. insertion: N non-overlapping primaries placed uniformly at random in a sphere of radius
+   R (N/phi_0)^(1/3) (random sequential insertion, seeded numpy Generator, cell grid);
+2. packing: a centripetal pull a_c towards the centre at the packing surface energy
+   gamma_pack, with a preparation drag -c v on every particle, until the kinetic energy per
+   particle is below `packing_kinetic_energy_ratio` m a_c R;
+3. ramp (one per member of a family, each from the same packing): gamma goes from gamma_pack
+   to the target (geometrically) while the pull goes to zero, never exceeding
+   a_c (gamma/gamma_pack), so the pull never outweighs the cohesion that held the packing;
+4. relaxation: target gamma, no pull, drag on, until the kinetic energy per particle is below
+   the residual threshold (`residual_kinetic_energy_threshold`);
+5. quiet check: no pull, no drag, no gravity; the agglomerate must keep all its bonds.
+
+Measures (SPEC 7 item 4): R_g is the RMS distance of the particle centres from their
+centroid, R_agg = sqrt(5/3) R_g, D = 2 R_agg, phi = sum(R_i^3) / R_agg^3; the mean
+coordination number is 2 (bonded pairs) / N, stretched bonds included (SPEC 9).
+
+An `Agglomerate` saves to an HDF5 file (kind "agglomerate") that reloads exactly and from
+which `Agglomerate.simulation()` restarts with every bond and its tangential state.
+"""
+
+from __future__ import annotations
+
+import math
+import time as wallclock
+import warnings
+from collections.abc import Iterable, Iterator
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..analysis.fragments import fragment_labels, fragment_sizes
+from ..errors import FileFormatError, InputError
+from ..io.hdf5_state import read_header, read_state, write_state
+from ..physics.contact.model import ContactOptions
+from ..physics.contact.normal import critical_overlap, pull_off_force, zero_load_radius
+from ..physics.materials import Material, RAYLEIGH_TIME_DEFAULT_S, pair_parameters, particle_mass, rayleigh_time
+from ..simulation import Simulation
+from ..state.contacts import BONDED
+
+KIND = "agglomerate"
+#: Layout of the agglomerate file inside the agglodem HDF5 container; bump on any change.
+LAYOUT_VERSION = 1
+
+#: Largest surface energy accepted [J/m^2] (the study spans 1e-7 to 1).
+MAX_SURFACE_ENERGY = 10.0
+
+#: Table 2 time steps [s] for the default material; another material gets the same
+#: fractions of its Rayleigh time (as `physics.materials.default_time_step`).
+TABLE2_STEPS_S = (1.3e-8, 5.3e-9, 1.1e-9)
+
+#: Energy of one bond cycle in units of P_c alpha_F (SPEC 12).
+BOND_ENERGY_FACTOR = 0.935503
+
+_CONTACT_KEYS = ("pair_i", "pair_j", "history_f", "history_i", "wall_history_f", "wall_history_i")
+_CONTACT_UNITS = {"contacts/pair_i": "1", "contacts/pair_j": "1",
+                  "contacts/wall_history_f": "mixed (columns as history_f)", "contacts/wall_history_i": "1"}
+
+
+class PreparationWarning(UserWarning):
+    """A preparation stage ended without meeting its target (the log says which)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PreparationSettings:
+    """How an agglomerate is prepared (SPEC 7); SI units. Defaults: docs/preparation.md.
+
+    insertion_solid_fraction: phi_0 of the insertion sphere, radius R (N/phi_0)^(1/3) [-]
+      (0.228: 70 um for 5000 primaries of 5 um, as the LAMMPS reference).
+    centripetal_acceleration: a_c of the packing pull [m/s^2] (the paper: g; see the docs).
+    packing_surface_energy: gamma_pack during the pull [J/m^2].
+    drag_rate: c of the preparation drag -c v [1/s], on in stages 2-4.
+    packing_min_time, packing_max_time: bounds of the packing stage [s].
+    packing_kinetic_energy_ratio: the packing is stable when KE/particle < this * m a_c R [-].
+    ramp_time: duration of the gamma ramp [s]; ramp_updates: how many times gamma and the
+      pull are updated during it.
+    relax_min_time, relax_max_time: bounds of the relaxation [s].
+    residual_kinetic_energy: the relaxation ends when KE/particle is below this [J] and below
+      residual_bond_energy_fraction times the energy of one bond cycle W = 0.9355 P_c alpha_F.
+    quiet_time: the quiet check without drag [s].
+    min_steps_per_bond_period: the ramp and later stages use the largest Table 2 step that
+      resolves the zero-load bond period 2 pi sqrt(m*/(1.2 E* a0)) with this many steps.
+    check_interval: simulated time between convergence checks [s].
+    skin_fraction: Verlet skin in units of the smallest radius [-].
+    """
+
+    insertion_solid_fraction: float = 0.228
+    centripetal_acceleration: float = 1.0e4
+    packing_surface_energy: float = 1.0e-3
+    drag_rate: float = 5.0e4
+    packing_min_time: float = 150e-6
+    packing_max_time: float = 1.0e-3
+    packing_kinetic_energy_ratio: float = 1.0e-4
+    ramp_time: float = 100e-6
+    ramp_updates: int = 200
+    relax_min_time: float = 10e-6
+    relax_max_time: float = 1.0e-3
+    residual_kinetic_energy: float = 1.0e-21
+    residual_bond_energy_fraction: float = 1.0e-2
+    quiet_time: float = 20e-6
+    min_steps_per_bond_period: float = 25.0
+    check_interval: float = 5e-6
+    skin_fraction: float = 0.5
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InputError(f"preparation setting {f.name} must be a finite number, got {value!r}")
+        if not 0 < self.insertion_solid_fraction <= 0.3:
+            raise InputError("insertion_solid_fraction must be in (0, 0.3] (random insertion jams near 0.38), "
+                             f"got {self.insertion_solid_fraction!r}")
+        if not 0 <= self.packing_surface_energy <= MAX_SURFACE_ENERGY:
+            raise InputError(f"packing_surface_energy must be in [0, {MAX_SURFACE_ENERGY}] J/m^2, "
+                             f"got {self.packing_surface_energy!r}")
+        for name in ("centripetal_acceleration", "packing_max_time", "packing_kinetic_energy_ratio",
+                     "ramp_time", "relax_max_time", "residual_kinetic_energy", "residual_bond_energy_fraction",
+                     "quiet_time", "min_steps_per_bond_period", "check_interval", "skin_fraction"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"preparation setting {name} must be positive, got {getattr(self, name)!r}")
+        for name in ("drag_rate", "packing_min_time", "relax_min_time"):
+            if getattr(self, name) < 0:
+                raise InputError(f"preparation setting {name} must be >= 0, got {getattr(self, name)!r}")
+        if not (isinstance(self.ramp_updates, int) and self.ramp_updates >= 1):
+            raise InputError(f"ramp_updates must be an integer >= 1, got {self.ramp_updates!r}")
+        if self.packing_min_time > self.packing_max_time or self.relax_min_time > self.relax_max_time:
+            raise InputError("a stage's min time must not exceed its max time")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PreparationSettings":
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise InputError(f"unknown preparation settings {sorted(unknown)}; known: {sorted(known)}")
+        return cls(**d)
+
+
+# --- measures --------------------------------------------------------------------------------
+
+
+def agglomerate_radius(positions):
+    """R_agg = sqrt(5/3) R_g [m], R_g the RMS distance of the centres from their centroid (SPEC 7)."""
+    x = np.asarray(positions, dtype=np.float64)
+    r_g = math.sqrt(float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1))))
+    return math.sqrt(5.0 / 3.0) * r_g
+
+
+def solid_fraction(positions, radii):
+    """phi = sum(R_i^3) / R_agg^3 (SPEC 7; N R^3 / R_agg^3 for equal primaries)."""
+    return float(np.sum(np.asarray(radii, dtype=np.float64) ** 3)) / agglomerate_radius(positions) ** 3
+
+
+def _measures(positions, radii, bond_i, bond_j):
+    """D [m], phi, mean coordination, bonds and fragments of a state (SPEC 7, 9)."""
+    n = radii.size
+    r_agg = agglomerate_radius(positions)
+    labels = fragment_labels(n, bond_i, bond_j)
+    return {
+        "diameter_m": 2.0 * r_agg,
+        "solid_fraction": float(np.sum(radii**3)) / r_agg**3,
+        "coordination_number": 2.0 * bond_i.size / n,
+        "bonds": int(bond_i.size),
+        "fragments": int(fragment_sizes(labels).size),
+    }
+
+
+def _sim_measures(sim):
+    rows = np.nonzero(sim.pair_hi[:, BONDED])[0]
+    m = _measures(sim.positions, sim.radii, sim.pair_i[rows], sim.pair_j[rows])
+    m["kinetic_energy_per_particle_j"] = sum(sim.kinetic_energy()) / sim.radii.size
+    return m
+
+
+def bond_cycle_energy(surface_energy, radius, material: Material):
+    """W = 0.935503 P_c alpha_F [J]: work to break one bond of two primaries of `radius` (SPEC 12)."""
+    params = pair_parameters(material, surface_energy)
+    r_red = 0.5 * radius
+    p_c = pull_off_force(surface_energy, r_red)
+    return BOND_ENERGY_FACTOR * p_c * critical_overlap(p_c, r_red, params.effective_modulus)
+
+
+def preparation_time_step(surface_energy, radius, material: Material, min_steps_per_period=25.0):
+    """Largest Table 2 step [s] resolving the zero-load bond period with `min_steps_per_period`.
+
+    Period 2 pi sqrt(m*/k_n(a0)), k_n(a0) = 1.2 E* a0 (SPEC 3, 6), for two primaries of
+    `radius`. gamma = 1 gives 5.3e-9 s (33.5 steps; 13.7 at 1.3e-8 s), gamma <= 0.2 1.3e-8 s.
+    """
+    scale = rayleigh_time(radius, material.density, material.youngs_modulus, material.poisson_ratio)
+    steps = [dt * scale / RAYLEIGH_TIME_DEFAULT_S for dt in TABLE2_STEPS_S]
+    if surface_energy <= 0:
+        return steps[0]
+    params = pair_parameters(material, surface_energy)
+    r_red = 0.5 * radius
+    a0 = zero_load_radius(pull_off_force(surface_energy, r_red), r_red, params.effective_modulus)
+    m_red = 0.5 * particle_mass(radius, material.density)
+    period = 2.0 * math.pi * math.sqrt(m_red / (1.2 * params.effective_modulus * a0))
+    for dt in steps:
+        if period / dt >= min_steps_per_period:
+            return dt
+    return period / min_steps_per_period
+
+
+# --- the agglomerate -----------------------------------------------------------------------
+
+
+@dataclass(eq=False)
+class Agglomerate:
+    """A prepared agglomerate (SPEC 7): state, bonds with tangential history, provenance.
+
+    positions [m], velocities [m/s], angular_velocities [rad/s]: (N, 3); radii [m]: (N,).
+    contacts: `Simulation.contact_state()` (pair_i, pair_j, history_f, history_i,
+    wall_history_f, wall_history_i). surface_energy: gamma [J/m^2] it was prepared with;
+    material: with that gamma; options: the contact options; seed: of the insertion.
+    settings: the `PreparationSettings`; packing: measures after the pull, before the ramp
+    (where SPEC 7's targets apply); log: one dict per stage (simulated time, steps, wall
+    time, dt, KE/particle, D, phi, coordination, bonds, breaks). Equality is exact.
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    contacts: dict
+    surface_energy: float
+    material: Material
+    options: ContactOptions
+    seed: int
+    settings: PreparationSettings
+    packing: dict
+    log: list = field(default_factory=list)
+    agglodem_version: str = __version__
+
+    # -- measures --
+    @property
+    def n_particles(self) -> int:
+        return int(self.radii.size)
+
+    @property
+    def bonds(self):
+        """(i, j) index arrays of the bonded pairs (stretched bonds included)."""
+        rows = np.nonzero(self.contacts["history_i"][:, BONDED])[0]
+        return self.contacts["pair_i"][rows], self.contacts["pair_j"][rows]
+
+    @property
+    def n_bonds(self) -> int:
+        return int(self.bonds[0].size)
+
+    @property
+    def diameter(self) -> float:
+        """Agglomerate diameter D = 2 sqrt(5/3) R_g [m] (SPEC 7)."""
+        return 2.0 * agglomerate_radius(self.positions)
+
+    @property
+    def solid_fraction(self) -> float:
+        """phi = sum(R_i^3) / R_agg^3 (SPEC 7)."""
+        return solid_fraction(self.positions, self.radii)
+
+    @property
+    def coordination_number(self) -> float:
+        """Mean bonded contacts per particle, 2 B / N (SPEC 9)."""
+        return 2.0 * self.n_bonds / self.n_particles
+
+    @property
+    def kinetic_energy_per_particle(self) -> float:
+        """Translational plus rotational kinetic energy per particle [J]."""
+        m = particle_mass(self.radii, self.material.density)
+        trans = 0.5 * float(np.dot(m, np.sum(self.velocities**2, axis=1)))
+        rot = 0.5 * float(np.dot(0.4 * m * self.radii**2, np.sum(self.angular_velocities**2, axis=1)))
+        return (trans + rot) / self.n_particles
+
+    @property
+    def holds_together(self) -> bool:
+        """The quiet check broke no bond and left one fragment."""
+        quiet = [s for s in self.log if s.get("stage") == "quiet"]
+        return bool(quiet) and quiet[-1]["bond_breaks"] == 0 and quiet[-1]["fragments"] == 1
+
+    def measures(self) -> dict:
+        """D [m], phi, coordination, bonds, fragments and KE/particle [J] now."""
+        m = _measures(self.positions, self.radii, *self.bonds)
+        m["kinetic_energy_per_particle_j"] = self.kinetic_energy_per_particle
+        return m
+
+    # -- restart --
+    def simulation(self, **kwargs) -> Simulation:
+        """A `Simulation` restarted from this agglomerate with its bonds (SPEC 3).
+
+        The material carries the agglomerate's gamma and options its contact options;
+        keyword arguments go to `Simulation` (default here: wall=False, gravity=False,
+        the preparation conditions; the impact stage places it above the wall).
+        """
+        kwargs.setdefault("wall", False)
+        kwargs.setdefault("gravity", False)
+        kwargs.setdefault("options", self.options)
+        return Simulation(self.positions, self.radii, self.velocities,
+                          self.material.with_surface_energy(self.surface_energy),
+                          angular_velocities=self.angular_velocities,
+                          contacts={k: np.array(v, copy=True) for k, v in self.contacts.items()}, **kwargs)
+
+    # -- files --
+    def save(self, path) -> Path:
+        """Write the agglomerate to an HDF5 file (atomically: no partial file is ever left)."""
+        path = Path(path)
+        write_state(
+            path, KIND,
+            arrays={"positions": self.positions, "radii": self.radii, "velocities": self.velocities,
+                    "angular_velocities": self.angular_velocities},
+            groups={"contacts": {k: self.contacts[k] for k in _CONTACT_KEYS}},
+            units=dict(_CONTACT_UNITS),
+            attrs={
+                "agglomerate_layout_version": np.int64(LAYOUT_VERSION),
+                "n_particles": np.int64(self.n_particles),
+                "surface_energy_j_m2": float(self.surface_energy),
+                "seed": np.int64(self.seed),
+                "material": asdict(self.material),
+                "contact_options": self.options.to_dict(),
+                "preparation_settings": self.settings.to_dict(),
+                "packing": self.packing,
+                "preparation_log": self.log,
+                "measures": self.measures(),
+                "prepared_with_agglodem_version": self.agglodem_version,
+            },
+        )
+        return path
+
+    def __eq__(self, other):
+        if not isinstance(other, Agglomerate):
+            return NotImplemented
+        arrays = ("positions", "radii", "velocities", "angular_velocities")
+        return (all(_same_array(getattr(self, a), getattr(other, a)) for a in arrays)
+                and set(self.contacts) == set(other.contacts)
+                and all(_same_array(self.contacts[k], other.contacts[k]) for k in self.contacts)
+                and (self.surface_energy, self.material, self.options, self.seed, self.settings, self.packing,
+                     self.log, self.agglodem_version)
+                == (other.surface_energy, other.material, other.options, other.seed, other.settings,
+                    other.packing, other.log, other.agglodem_version))
+
+    def __repr__(self):
+        return (f"Agglomerate(N={self.n_particles}, gamma={self.surface_energy:g} J/m^2, "
+                f"D={self.diameter * 1e6:.2f} um, phi={self.solid_fraction:.4f}, "
+                f"Z={self.coordination_number:.3f}, bonds={self.n_bonds}, seed={self.seed})")
+
+
+def _same_array(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def load_agglomerate(path) -> Agglomerate:
+    """Read an agglomerate file written by `Agglomerate.save` (exact arrays).
+
+    Raises InputError if the file is missing, FileFormatError if it is not an agglodem
+    agglomerate or has a layout this agglodem does not read.
+    """
+    arrays, attrs, groups = read_state(path, KIND)
+    layout = attrs.get("agglomerate_layout_version")
+    if layout != LAYOUT_VERSION:
+        raise FileFormatError(f"{path}: agglomerate layout version {layout!r}, this agglodem "
+                              f"{__version__} reads version {LAYOUT_VERSION}; rebuild it with `agglodem build`")
+    missing = [a for a in ("positions", "radii", "velocities", "angular_velocities") if a not in arrays]
+    missing += [f"contacts/{k}" for k in _CONTACT_KEYS if k not in groups.get("contacts", {})]
+    missing += [a for a in ("surface_energy_j_m2", "seed", "material", "contact_options",
+                            "preparation_settings", "packing", "preparation_log") if a not in attrs]
+    if missing:
+        raise FileFormatError(f"{path}: agglomerate file lacks {missing}")
+    try:
+        material = Material.from_dict(attrs["material"])
+        options = ContactOptions.from_dict(attrs["contact_options"])
+        settings = PreparationSettings.from_dict(attrs["preparation_settings"])
+    except InputError as exc:
+        raise FileFormatError(f"{path}: {exc}") from exc
+    return Agglomerate(
+        positions=arrays["positions"], radii=arrays["radii"], velocities=arrays["velocities"],
+        angular_velocities=arrays["angular_velocities"],
+        contacts={k: groups["contacts"][k] for k in _CONTACT_KEYS},
+        surface_energy=float(attrs["surface_energy_j_m2"]), material=material, options=options,
+        seed=int(attrs["seed"]), settings=settings, packing=attrs["packing"], log=attrs["preparation_log"],
+        agglodem_version=str(attrs.get("prepared_with_agglodem_version", read_header(path)["agglodem_version"])),
+    )
+
+
+# --- stage 1: random sequential insertion ------------------------------------------------------
+
+
+def insert_random(n_particles, radius, region_radius, rng, max_attempts_per_particle=1000):
+    """Centres [m] of N spheres of `radius` [m], non-overlapping, uniform in a sphere (SPEC 7.1).
+
+    Random sequential insertion: candidates uniform in the ball of radius
+    region_radius - radius, accepted when no accepted centre is closer than 2 radius
+    (checked on a cubic cell grid of side 2 radius). rng: a numpy Generator.
+    """
+    limit = region_radius - radius
+    if limit <= 0:
+        raise InputError(f"insertion sphere of radius {region_radius:.3e} m cannot hold a sphere of radius {radius:.3e} m")
+    cell = 2.0 * radius
+    contact2 = cell * cell
+    grid: dict[tuple[int, int, int], list[int]] = {}
+    centres = np.empty((n_particles, 3))
+    count = 0
+    attempts = 0
+    max_attempts = max_attempts_per_particle * n_particles
+    while count < n_particles:
+        batch = rng.uniform(-limit, limit, size=(4096, 3))
+        for p in batch[np.einsum("ij,ij->i", batch, batch) <= limit * limit]:
+            attempts += 1
+            if attempts > max_attempts:
+                raise InputError(f"random insertion placed only {count} of {n_particles} spheres; "
+                                 "lower insertion_solid_fraction")
+            key = (int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell)), int(math.floor(p[2] / cell)))
+            if not _free(p, key, grid, centres, contact2):
+                continue
+            centres[count] = p
+            grid.setdefault(key, []).append(count)
+            count += 1
+            if count == n_particles:
+                break
+    return centres
+
+
+def _free(p, key, grid, centres, contact2):
+    kx, ky, kz = key
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                for q in grid.get((kx + dx, ky + dy, kz + dz), ()):
+                    d = p - centres[q]
+                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < contact2:
+                        return False
+    return True
+
+
+# --- stages 2-5 ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Packing:
+    """The packed state shared by every member of a family."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    contacts: dict
+    radii: np.ndarray
+    measures: dict
+    log: list
+
+
+def _bar(progress, total, desc):
+    if not progress:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, unit="step", desc=desc, leave=False, dynamic_ncols=True)
+
+
+def _run(sim, n_steps, bar):
+    """Advance n_steps, updating the progress bar."""
+    done = sim.run_steps(n_steps)
+    if bar is not None:
+        bar.update(done)
+        bar.set_postfix_str(f"KE/particle={sum(sim.kinetic_energy()) / sim.radii.size:.2e} J")
+
+
+def _record(sim, stage, start_step, start_wall, breaks_before, **extra):
+    entry = {"stage": stage, "surface_energy_j_m2": float(sim.surface_energy),
+             "centripetal_acceleration_m_s2": float(sim.centripetal_acceleration),
+             "drag_rate_1_s": float(sim.drag_rate), "dt_s": float(sim.dt),
+             "steps": int(sim.step - start_step), "simulated_time_s": float((sim.step - start_step) * sim.dt),
+             "wall_time_s": float(wallclock.perf_counter() - start_wall),
+             "bond_breaks": int(sim.bond_break_events - breaks_before)}
+    entry.update(_sim_measures(sim))
+    entry.update(extra)
+    return entry
+
+
+def _until(sim, settings, min_time, max_time, converged, bar):
+    """Run check_interval chunks until `converged(sim)` (after min_time) or max_time."""
+    check = max(1, int(round(settings.check_interval / sim.dt)))
+    n_min = int(round(min_time / sim.dt))
+    n_max = int(round(max_time / sim.dt))
+    done = 0
+    while done < n_max:
+        todo = min(check, n_max - done)
+        _run(sim, todo, bar)
+        done += todo
+        if done >= n_min and converged(sim):
+            return True
+    return False
+
+
+def _ke_per_particle(sim):
+    return sum(sim.kinetic_energy()) / sim.radii.size
+
+
+def pack(n_particles, radius, *, seed, material, options, settings, progress=False, threads=None) -> _Packing:
+    """Stages 1-2: insertion and the centripetal pull at gamma_pack (SPEC 7.1-7.2)."""
+    s = settings
+    rng = np.random.default_rng(seed)
+    region = radius * (n_particles / s.insertion_solid_fraction) ** (1.0 / 3.0)
+    t0 = wallclock.perf_counter()
+    positions = insert_random(n_particles, radius, region, rng)
+    radii = np.full(n_particles, float(radius))
+    log = [{"stage": "insertion", "region_radius_m": region, "wall_time_s": wallclock.perf_counter() - t0,
+            **_measures(positions, radii, np.zeros(0, np.int64), np.zeros(0, np.int64))}]
+
+    t0 = wallclock.perf_counter()
+    sim = Simulation(positions, radii, np.zeros((n_particles, 3)), material.with_surface_energy(s.packing_surface_energy),
+                     wall=False, gravity=False, dt=preparation_time_step(0.0, radius, material), options=options,
+                     skin=s.skin_fraction * radius, threads=threads)
+    sim.centripetal_acceleration = s.centripetal_acceleration
+    sim.centripetal_centre = np.zeros(3)
+    sim.drag_rate = s.drag_rate
+    threshold = s.packing_kinetic_energy_ratio * float(sim.masses.min()) * s.centripetal_acceleration * radius
+    bar = _bar(progress, int(round(s.packing_max_time / sim.dt)), "packing")
+    try:
+        stable = _until(sim, s, s.packing_min_time, s.packing_max_time,
+                        lambda sim: _ke_per_particle(sim) < threshold, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    entry = _record(sim, "packing", 0, t0, 0, kinetic_energy_threshold_j=threshold, converged=stable)
+    log.append(entry)
+    if not stable:
+        warnings.warn(f"packing not stable after {s.packing_max_time:.3e} s: KE/particle "
+                      f"{entry['kinetic_energy_per_particle_j']:.3e} J > {threshold:.3e} J", PreparationWarning,
+                      stacklevel=3)
+    measures = {k: entry[k] for k in ("diameter_m", "solid_fraction", "coordination_number", "bonds",
+                                      "kinetic_energy_per_particle_j")}
+    return _Packing(sim.positions.copy(), sim.velocities.copy(), sim.angular_velocities.copy(),
+                    sim.contact_state(), radii, measures, log)
+
+
+def residual_kinetic_energy_threshold(surface_energy, radius, material, settings) -> float:
+    """KE per particle [J] below which the relaxation ends (docs/preparation.md).
+
+    min(residual_kinetic_energy, residual_bond_energy_fraction * W(gamma)), W the energy of
+    one bond cycle; residual_kinetic_energy alone at gamma = 0.
+    """
+    cap = settings.residual_kinetic_energy
+    if surface_energy <= 0:
+        return cap
+    return min(cap, settings.residual_bond_energy_fraction * bond_cycle_energy(surface_energy, radius, material))
+
+
+def _ramp_value(start, end, s):
+    """gamma at ramp fraction s: geometric between two positive values, else linear."""
+    if start > 0 and end > 0:
+        return start * (end / start) ** s
+    return start + (end - start) * s
+
+
+def finish(packing: _Packing, surface_energy, *, seed, material, options, settings, progress=False,
+           threads=None) -> Agglomerate:
+    """Stages 3-5 for one gamma, from a packing: ramp, relaxation, quiet check (SPEC 7.3)."""
+    s = settings
+    radius = float(packing.radii.min())
+    g_pack = s.packing_surface_energy
+    dt = preparation_time_step(max(g_pack, surface_energy), radius, material, s.min_steps_per_bond_period)
+    sim = Simulation(packing.positions, packing.radii, packing.velocities, material.with_surface_energy(g_pack),
+                     angular_velocities=packing.angular_velocities, wall=False, gravity=False, dt=dt,
+                     options=options, skin=s.skin_fraction * radius, threads=threads,
+                     contacts={k: np.array(v, copy=True) for k, v in packing.contacts.items()})
+    sim.centripetal_centre = np.zeros(3)
+    sim.centripetal_acceleration = s.centripetal_acceleration
+    sim.drag_rate = s.drag_rate
+    log = []
+    tag = f"gamma={surface_energy:g}"
+
+    # stage 3: ramp gamma, lower the pull
+    t0, step0, breaks0 = wallclock.perf_counter(), sim.step, sim.bond_break_events
+    n_ramp = max(s.ramp_updates, int(round(s.ramp_time / dt)))
+    bar = _bar(progress, n_ramp, f"ramp {tag}")
+    try:
+        done = 0
+        for k in range(s.ramp_updates):
+            frac = (k + 1) / s.ramp_updates
+            gamma = _ramp_value(g_pack, surface_energy, frac)
+            pull = s.centripetal_acceleration * (1.0 - frac)
+            if g_pack > 0:
+                pull *= min(1.0, gamma / g_pack)
+            sim.surface_energy = gamma
+            sim.centripetal_acceleration = pull
+            todo = int(round(n_ramp * frac)) - done
+            _run(sim, todo, bar)
+            done += todo
+    finally:
+        if bar is not None:
+            bar.close()
+    sim.surface_energy = surface_energy
+    sim.centripetal_acceleration = 0.0
+    log.append(_record(sim, "ramp", step0, t0, breaks0))
+
+    # stage 4: relax with drag
+    threshold = residual_kinetic_energy_threshold(surface_energy, radius, material, s)
+    t0, step0, breaks0 = wallclock.perf_counter(), sim.step, sim.bond_break_events
+    bar = _bar(progress, int(round(s.relax_max_time / dt)), f"relax {tag}")
+    try:
+        quiet = _until(sim, s, s.relax_min_time, s.relax_max_time,
+                       lambda sim: sim.kinetic_energy()[0] / sim.radii.size < threshold, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    # The drag acts on translation only, and a primary spinning about the axis of its bond
+    # has no slip and no damping (no rolling or twisting resistance, SPEC 4): zero the spins.
+    spin_energy = sim.kinetic_energy()[1] / sim.radii.size
+    sim.angular_velocities[:] = 0.0
+    log.append(_record(sim, "relaxation", step0, t0, breaks0, kinetic_energy_threshold_j=threshold, converged=quiet,
+                       removed_spin_energy_per_particle_j=spin_energy))
+    if not quiet:
+        warnings.warn(f"{tag}: relaxation did not reach KE/particle < {threshold:.3e} J in "
+                      f"{s.relax_max_time:.3e} s", PreparationWarning, stacklevel=3)
+
+    # stage 5: quiet check, no drag
+    sim.drag_rate = 0.0
+    t0, step0, breaks0 = wallclock.perf_counter(), sim.step, sim.bond_break_events
+    bar = _bar(progress, int(round(s.quiet_time / dt)), f"quiet {tag}")
+    try:
+        _run(sim, int(round(s.quiet_time / dt)), bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    entry = _record(sim, "quiet", step0, t0, breaks0)
+    log.append(entry)
+    if surface_energy > 0 and (entry["bond_breaks"] or entry["fragments"] != 1):
+        warnings.warn(f"{tag}: the quiet check broke {entry['bond_breaks']} bonds and left "
+                      f"{entry['fragments']} fragments", PreparationWarning, stacklevel=3)
+
+    state = sim.contact_state()
+    return Agglomerate(
+        positions=sim.positions.copy(), radii=sim.radii.copy(), velocities=sim.velocities.copy(),
+        angular_velocities=sim.angular_velocities.copy(), contacts=state, surface_energy=float(surface_energy),
+        material=material.with_surface_energy(surface_energy), options=options, seed=int(seed), settings=s,
+        packing=dict(packing.measures), log=[*packing.log, *log],
+    )
+
+
+# --- public API ------------------------------------------------------------------------------
+
+
+def check_surface_energies(surface_energy):
+    """(single, [gamma, ...]): gamma [J/m^2] as floats, each in [0, 10], distinct."""
+    single = not isinstance(surface_energy, Iterable) or isinstance(surface_energy, (str, bytes))
+    values = [surface_energy] if single else list(surface_energy)
+    if not values:
+        raise InputError("give at least one surface energy")
+    out = []
+    for g in values:
+        if isinstance(g, bool) or not isinstance(g, (int, float, np.integer, np.floating)):
+            raise InputError(f"surface_energy must be a number in J/m^2, got {g!r}")
+        g = float(g)
+        if not (math.isfinite(g) and 0.0 <= g <= MAX_SURFACE_ENERGY):
+            raise InputError(f"surface_energy must be in [0, {MAX_SURFACE_ENERGY:g}] J/m^2, got {g!r}")
+        out.append(g)
+    if len(set(out)) != len(out):
+        raise InputError(f"surface energies must be distinct, got {out}")
+    return single, out
+
+
+def _check_common(n_particles, diameter, seed, material, options, settings):
+    if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)) or n_particles < 2:
+        raise InputError(f"n_particles must be an integer >= 2, got {n_particles!r}")
+    if isinstance(diameter, bool) or not isinstance(diameter, (int, float)) or not (math.isfinite(diameter)
+                                                                                  and diameter > 0):
+        raise InputError(f"diameter (primary diameter 2R, m) must be positive, got {diameter!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed must be an integer >= 0, got {seed!r}")
+    material = Material() if material is None else material
+    if not isinstance(material, Material):
+        raise InputError("material must be an agglodem Material")
+    options = ContactOptions() if options is None else options
+    if not isinstance(options, ContactOptions):
+        raise InputError("options must be an agglodem ContactOptions")
+    settings = PreparationSettings() if settings is None else settings
+    if not isinstance(settings, PreparationSettings):
+        raise InputError("settings must be a PreparationSettings")
+    return int(n_particles), float(diameter), int(seed), material, options, settings
+
+
+def iter_family(surface_energies, *, n_particles=5000, diameter=5e-6, seed=0, material=None, options=None,
+                settings=None, progress=False, threads=None) -> Iterator[Agglomerate]:
+    """One packing, then yield one gamma-ramped agglomerate per surface energy, as each is done.
+
+    Arguments as for `build_agglomerate`; `surface_energies` a sequence of gamma [J/m^2].
+    """
+    _, gammas = check_surface_energies(surface_energies)
+    n, diameter, seed, material, options, settings = _check_common(n_particles, diameter, seed, material, options,
+                                                                   settings)
+    common = dict(seed=seed, material=material, options=options, settings=settings, progress=progress,
+                  threads=threads)
+
+    def members():
+        packing = pack(n, 0.5 * diameter, **common)
+        for gamma in gammas:
+            yield finish(packing, gamma, **common)
+
+    return members()
+
+
+def build_family(surface_energies, **kwargs) -> list[Agglomerate]:
+    """Agglomerates from one packing, one per surface energy [J/m^2]; see `build_agglomerate`."""
+    return list(iter_family(surface_energies, **kwargs))
+
+
+def build_agglomerate(n_particles=5000, diameter=5e-6, *, surface_energy, seed=0, material=None, options=None,
+                      settings=None, progress=False, threads=None):
+    """Prepare an agglomerate of `n_particles` primaries of `diameter` [m] (SPEC 7).
+
+    surface_energy: gamma [J/m^2] in [0, 10], or a sequence of them for a family: one
+    packing, then one ramped agglomerate per gamma (returns a list, in the order given).
+    seed: of the random insertion. material: `Material` (its surface_energy is replaced by
+    gamma); options: `ContactOptions`; settings: `PreparationSettings`; progress: tqdm bars;
+    threads: numba threads. Returns an `Agglomerate` (or a list of them).
+    """
+    single, gammas = check_surface_energies(surface_energy)
+    family = build_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, material=material,
+                          options=options, settings=settings, progress=progress, threads=threads)
+    return family[0] if single else family
