@@ -29,7 +29,6 @@ import numba
 import numpy as np
 
 from .analysis.measures import delta_parameter
-from .physics.contact.model import ContactOptions
 from .physics.contact.normal import (
     CRITICAL_OVERLAP_UNIT,
     MAX_TENSION_OVERLAP_RATIO,
@@ -48,7 +47,7 @@ from .physics.contact.tangential import (
     sliding_limit_eq7,
     tangential_update,
 )
-from .physics.materials import Material, damping_coefficient, pair_parameters, particle_mass, wall_parameters
+from .physics.materials import Material, pair_parameters, particle_mass, wall_parameters
 from .simulation import Simulation
 from .state.contacts import LOAD
 
@@ -1046,24 +1045,26 @@ def case_determinism(quick=False):
     material = Material(surface_energy=GAMMA_STICKING)
     _, _, _, _, _, _, alpha_f = _pair_constants()
     x = _touching_cluster(n, rng, 0.5 * alpha_f)
-    x[:, 2] += RADIUS + 0.1e-6 - x[:, 2].min()
+    x[:, 2] += RADIUS + 0.01e-6 - x[:, 2].min()
     v = np.zeros((n, 3))
-    v[:, 2] = -1.0
+    v[:, 2] = -3.0
     w = rng.normal(scale=1e4, size=(n, 3))
     states = []
     threads = (1, min(2, numba.config.NUMBA_NUM_THREADS))
-    steps = 1500 if quick else 3000
+    # 400 steps reach the wall, rebuild the list ~10 times and break bonds; kept short because
+    # a 2-thread run on cores that other work keeps busy can take ~10 ms a step
+    steps = 300 if quick else 400
     for t in threads:
         sim = Simulation(x, np.full(n, RADIUS), v, material, angular_velocities=w, wall=True, gravity=True,
                          dt=1.1e-9, threads=t)
         sim.run_steps(steps)
         c = sim.contact_state()
         states.append([sim.positions, sim.velocities, sim.angular_velocities, c["pair_i"], c["pair_j"],
-                       c["history_f"], c["history_i"], c["wall_history_f"]])
+                       c["history_f"], c["history_i"], c["wall_history_f"], c["wall_history_i"]])
         extra = (f"{sim.bond_break_events} break events, {int(sim.wall_contacts().sum())} on the wall, "
                  f"{sim.n_rebuilds} list builds")
     same = all(a.shape == b.shape and a.tobytes() == b.tobytes() for a, b in zip(*states))
-    note = f"threads {threads[0]} vs {threads[1]}, {steps} steps at V = 1 m/s; {extra}"
+    note = f"threads {threads[0]} vs {threads[1]}, {steps} steps at V = 3 m/s; {extra}"
     if threads[1] == 1:
         note += "; numba has only one thread here: comparison is trivial"
     return [check_true("final state bit-identical", same, note)]

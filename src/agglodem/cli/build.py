@@ -73,10 +73,10 @@ def command(n_particles, surface_energy, more_surface_energies, seed, diameter, 
     try:
         _, gammas = check_surface_energies(gammas)
         settings = PreparationSettings(**overrides)
+        family = iter_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
+                             progress=progress, threads=threads)  # checks its input; builds when iterated
         paths = _targets(output, gammas, overwrite)
-        for k, (agglomerate, path) in enumerate(zip(iter_family(
-                gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
-                progress=progress, threads=threads), paths)):
+        for k, (agglomerate, path) in enumerate(zip(family, paths)):
             if k == 0:
                 packing = next(s for s in agglomerate.log if s["stage"] == "packing")
                 click.echo(_line(f"packing (gamma = {settings.packing_surface_energy:g} J/m^2, after the pull)",

@@ -195,7 +195,8 @@ def preparation_time_step(surface_energy, radius, material: Material, min_steps_
     `radius`. gamma = 1 gives 5.3e-9 s (33.5 steps; 13.7 at 1.3e-8 s), gamma <= 0.2 1.3e-8 s.
     """
     scale = rayleigh_time(radius, material.density, material.youngs_modulus, material.poisson_ratio)
-    steps = [dt * scale / RAYLEIGH_TIME_DEFAULT_S for dt in TABLE2_STEPS_S]
+    scale /= RAYLEIGH_TIME_DEFAULT_S
+    steps = [dt if scale == 1.0 else dt * scale for dt in TABLE2_STEPS_S]
     if surface_energy <= 0:
         return steps[0]
     params = pair_parameters(material, surface_energy)

@@ -69,8 +69,8 @@ def jkr_root(scaled_overlap):
         m = 2.0 * math.sqrt(big_a / 3.0) * math.sinh(math.asinh(q) / 3.0)
     elif big_a < -1e-6:
         q = math.sqrt(-3.0 / big_a) / (-12.0 * big_a)
-        if q <= 1.0:  # at or beyond tear-off (rounding): the double root
-            q = 1.0
+        if q <= 1.0:  # at or beyond tear-off: the double root, clamped
+            return TEAR_OFF_T
         m = 2.0 * math.sqrt(-big_a / 3.0) * math.cosh(math.acosh(q) / 3.0)
     else:
         # Cardano near A = 0, where the sinh/cosh forms divide by A
