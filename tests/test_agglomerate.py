@@ -15,7 +15,6 @@ from agglodem.io.hdf5_state import write_state
 from agglodem.physics.materials import Material
 from agglodem.setups import agglomerate as prep
 from agglodem.setups.agglomerate import (
-    Agglomerate,
     PreparationSettings,
     PreparationWarning,
     agglomerate_radius,
@@ -98,10 +97,17 @@ def test_packing_diameter_scales_as_cube_root_of_n(family):
         assert a.packing["diameter_m"] == pytest.approx(d_target, rel=0.05)
 
 
-def test_packing_solid_fraction_near_target_with_small_n_surface_excess(family):
-    # R_agg from the centres misses part of the outer shell, which weighs more at small N:
-    # phi measured at N = 300 runs ~0.02-0.04 above the N = 5000 value (docs/preparation.md).
-    assert PHI_TARGET - 0.02 <= family[0].packing["solid_fraction"] <= PHI_TARGET + 0.06
+def scaled_solid_fraction(n):
+    """0.54 carried to N with the measured finite-size law phi(N) ~ phi_inf (1 + 0.62 N^(-1/3)).
+
+    R_agg from the centres leaves out part of the outer shell, which weighs more at small N
+    (docs/preparation.md: 0.538 at N = 5000, 0.567 +- 0.009 at N = 300 over five seeds).
+    """
+    return PHI_TARGET * (1 + 0.62 * n ** (-1 / 3)) / (1 + 0.62 * 5000 ** (-1 / 3))
+
+
+def test_packing_solid_fraction_meets_the_target_scaled_to_n(family):
+    assert family[0].packing["solid_fraction"] == pytest.approx(scaled_solid_fraction(N_SMALL), abs=0.02)
 
 
 def test_family_members_come_from_one_packing(family):
@@ -139,6 +145,7 @@ def test_restart_from_an_agglomerate_keeps_every_bond(family):
     a = family[0]
     sim = a.simulation()
     assert sim.bonds()["i"].size == a.n_bonds
+    assert sim.bond_break_events == 0  # the counters start at zero in the file
     sim.run_steps(1000)
     assert sim.bond_break_events == 0
 

@@ -27,3 +27,7 @@ def _register():
 
 
 _register()
+
+
+if __name__ == "__main__":
+    main()

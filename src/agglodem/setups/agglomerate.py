@@ -6,8 +6,9 @@ measured figures):
 1. insertion: N non-overlapping primaries placed uniformly at random in a sphere of radius
    R (N/phi_0)^(1/3) (random sequential insertion, seeded numpy Generator, cell grid);
 2. packing: a centripetal pull a_c towards the centre at the packing surface energy
-   gamma_pack, with a preparation drag -c v on every particle, until the kinetic energy per
-   particle is below `packing_kinetic_energy_ratio` m a_c R;
+   gamma_pack, with a preparation drag -c v on every particle (and the spins damped at the same
+   rate, see `_run`), until the kinetic energy per particle is below
+   `packing_kinetic_energy_ratio` m a_c R;
 3. ramp (one per member of a family, each from the same packing): gamma goes from gamma_pack
    to the target (geometrically) while the pull goes to zero, never exceeding
    a_c (gamma/gamma_pack), so the pull never outweighs the cohesion that held the packing;
@@ -25,6 +26,7 @@ which `Agglomerate.simulation()` restarts with every bond and its tangential sta
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time as wallclock
 import warnings
@@ -37,12 +39,12 @@ import numpy as np
 from .. import __version__
 from ..analysis.fragments import fragment_labels, fragment_sizes
 from ..errors import FileFormatError, InputError
-from ..io.hdf5_state import read_header, read_state, write_state
+from ..io.hdf5_state import read_state, write_state
 from ..physics.contact.model import ContactOptions
 from ..physics.contact.normal import critical_overlap, pull_off_force, zero_load_radius
 from ..physics.materials import Material, RAYLEIGH_TIME_DEFAULT_S, pair_parameters, particle_mass, rayleigh_time
 from ..simulation import Simulation
-from ..state.contacts import BONDED
+from ..state.contacts import BONDED, BREAKS
 
 KIND = "agglomerate"
 #: Layout of the agglomerate file inside the agglodem HDF5 container; bump on any change.
@@ -81,8 +83,9 @@ class PreparationSettings:
     ramp_time: duration of the gamma ramp [s]; ramp_updates: how many times gamma and the
       pull are updated during it.
     relax_min_time, relax_max_time: bounds of the relaxation [s].
-    residual_kinetic_energy: the relaxation ends when KE/particle is below this [J] and below
-      residual_bond_energy_fraction times the energy of one bond cycle W = 0.9355 P_c alpha_F.
+    residual_kinetic_energy: the relaxation ends when KE/particle (translation and rotation)
+      is below this [J] and below residual_bond_energy_fraction times the energy of one bond
+      cycle W = 0.935503 P_c alpha_F (`residual_kinetic_energy_threshold`).
     quiet_time: the quiet check without drag [s].
     min_steps_per_bond_period: the ramp and later stages use the largest Table 2 step that
       resolves the zero-load bond period 2 pi sqrt(m*/(1.2 E* a0)) with this many steps.
@@ -176,7 +179,7 @@ def _measures(positions, radii, bond_i, bond_j):
 def _sim_measures(sim):
     rows = np.nonzero(sim.pair_hi[:, BONDED])[0]
     m = _measures(sim.positions, sim.radii, sim.pair_i[rows], sim.pair_j[rows])
-    m["kinetic_energy_per_particle_j"] = sum(sim.kinetic_energy()) / sim.radii.size
+    m["kinetic_energy_per_particle_j"] = _ke_per_particle(sim)
     return m
 
 
@@ -369,7 +372,8 @@ def load_agglomerate(path) -> Agglomerate:
     missing = [a for a in ("positions", "radii", "velocities", "angular_velocities") if a not in arrays]
     missing += [f"contacts/{k}" for k in _CONTACT_KEYS if k not in groups.get("contacts", {})]
     missing += [a for a in ("surface_energy_j_m2", "seed", "material", "contact_options",
-                            "preparation_settings", "packing", "preparation_log") if a not in attrs]
+                            "preparation_settings", "packing", "preparation_log", "prepared_with_agglodem_version")
+                if a not in attrs]
     if missing:
         raise FileFormatError(f"{path}: agglomerate file lacks {missing}")
     try:
@@ -384,7 +388,7 @@ def load_agglomerate(path) -> Agglomerate:
         contacts={k: groups["contacts"][k] for k in _CONTACT_KEYS},
         surface_energy=float(attrs["surface_energy_j_m2"]), material=material, options=options,
         seed=int(attrs["seed"]), settings=settings, packing=attrs["packing"], log=attrs["preparation_log"],
-        agglodem_version=str(attrs.get("prepared_with_agglodem_version", read_header(path)["agglodem_version"])),
+        agglodem_version=str(attrs["prepared_with_agglodem_version"]),
     )
 
 
@@ -400,7 +404,8 @@ def insert_random(n_particles, radius, region_radius, rng, max_attempts_per_part
     """
     limit = region_radius - radius
     if limit <= 0:
-        raise InputError(f"insertion sphere of radius {region_radius:.3e} m cannot hold a sphere of radius {radius:.3e} m")
+        raise InputError(f"insertion sphere of radius {region_radius:.3e} m cannot hold a sphere of "
+                         f"radius {radius:.3e} m")
     cell = 2.0 * radius
     contact2 = cell * cell
     grid: dict[tuple[int, int, int], list[int]] = {}
@@ -454,22 +459,41 @@ class _Packing:
     log: list
 
 
+@contextlib.contextmanager
 def _bar(progress, total, desc):
+    """A tqdm bar over `total` steps, or None without progress."""
     if not progress:
-        return None
+        yield None
+        return
     from tqdm import tqdm
-    return tqdm(total=total, unit="step", desc=desc, leave=False, dynamic_ncols=True)
+    with tqdm(total=total, unit="step", desc=desc, leave=False, dynamic_ncols=True) as bar:
+        yield bar
 
 
 def _run(sim, n_steps, bar):
-    """Advance n_steps, updating the progress bar."""
+    """Advance n_steps, then damp the spins as the drag damps translation; update the bar.
+
+    The engine's preparation drag acts on velocities only, and a primary held between two
+    opposite bonds spins about their axis without slip or damping (no twisting or rolling
+    resistance, SPEC 4): such spins would persist for ever. So while the drag is on, the
+    angular velocities are multiplied by exp(-c n dt) after each chunk of n steps.
+    """
     done = sim.run_steps(n_steps)
+    if sim.drag_rate > 0:
+        sim.angular_velocities *= math.exp(-sim.drag_rate * done * sim.dt)
     if bar is not None:
         bar.update(done)
-        bar.set_postfix_str(f"KE/particle={sum(sim.kinetic_energy()) / sim.radii.size:.2e} J")
+        bar.set_postfix_str(f"KE/particle={_ke_per_particle(sim):.2e} J")
 
 
-def _record(sim, stage, start_step, start_wall, breaks_before, **extra):
+def _mark(sim):
+    """(wall clock, step, bond breaks) at the start of a stage, for `_record`."""
+    return wallclock.perf_counter(), sim.step, sim.bond_break_events
+
+
+def _record(sim, stage, mark, **extra):
+    """Log entry of a stage begun at `mark`: settings in force, cost, and the measures now."""
+    start_wall, start_step, breaks_before = mark
     entry = {"stage": stage, "surface_energy_j_m2": float(sim.surface_energy),
              "centripetal_acceleration_m_s2": float(sim.centripetal_acceleration),
              "drag_rate_1_s": float(sim.drag_rate), "dt_s": float(sim.dt),
@@ -511,22 +535,19 @@ def pack(n_particles, radius, *, seed, material, options, settings, progress=Fal
     log = [{"stage": "insertion", "region_radius_m": region, "wall_time_s": wallclock.perf_counter() - t0,
             **_measures(positions, radii, np.zeros(0, np.int64), np.zeros(0, np.int64))}]
 
-    t0 = wallclock.perf_counter()
-    sim = Simulation(positions, radii, np.zeros((n_particles, 3)), material.with_surface_energy(s.packing_surface_energy),
-                     wall=False, gravity=False, dt=preparation_time_step(0.0, radius, material), options=options,
+    sim = Simulation(positions, radii, np.zeros((n_particles, 3)),
+                     material.with_surface_energy(s.packing_surface_energy), wall=False, gravity=False,
+                     dt=preparation_time_step(0.0, radius, material), options=options,
                      skin=s.skin_fraction * radius, threads=threads)
+    mark = _mark(sim)
     sim.centripetal_acceleration = s.centripetal_acceleration
     sim.centripetal_centre = np.zeros(3)
     sim.drag_rate = s.drag_rate
     threshold = s.packing_kinetic_energy_ratio * float(sim.masses.min()) * s.centripetal_acceleration * radius
-    bar = _bar(progress, int(round(s.packing_max_time / sim.dt)), "packing")
-    try:
+    with _bar(progress, int(round(s.packing_max_time / sim.dt)), "packing") as bar:
         stable = _until(sim, s, s.packing_min_time, s.packing_max_time,
                         lambda sim: _ke_per_particle(sim) < threshold, bar)
-    finally:
-        if bar is not None:
-            bar.close()
-    entry = _record(sim, "packing", 0, t0, 0, kinetic_energy_threshold_j=threshold, converged=stable)
+    entry = _record(sim, "packing", mark, kinetic_energy_threshold_j=threshold, converged=stable)
     log.append(entry)
     if not stable:
         warnings.warn(f"packing not stable after {s.packing_max_time:.3e} s: KE/particle "
@@ -575,10 +596,9 @@ def finish(packing: _Packing, surface_energy, *, seed, material, options, settin
     tag = f"gamma={surface_energy:g}"
 
     # stage 3: ramp gamma, lower the pull
-    t0, step0, breaks0 = wallclock.perf_counter(), sim.step, sim.bond_break_events
+    mark = _mark(sim)
     n_ramp = max(s.ramp_updates, int(round(s.ramp_time / dt)))
-    bar = _bar(progress, n_ramp, f"ramp {tag}")
-    try:
+    with _bar(progress, n_ramp, f"ramp {tag}") as bar:
         done = 0
         for k in range(s.ramp_updates):
             frac = (k + 1) / s.ramp_updates
@@ -591,49 +611,37 @@ def finish(packing: _Packing, surface_energy, *, seed, material, options, settin
             todo = int(round(n_ramp * frac)) - done
             _run(sim, todo, bar)
             done += todo
-    finally:
-        if bar is not None:
-            bar.close()
     sim.surface_energy = surface_energy
     sim.centripetal_acceleration = 0.0
-    log.append(_record(sim, "ramp", step0, t0, breaks0))
+    log.append(_record(sim, "ramp", mark))
 
     # stage 4: relax with drag
     threshold = residual_kinetic_energy_threshold(surface_energy, radius, material, s)
-    t0, step0, breaks0 = wallclock.perf_counter(), sim.step, sim.bond_break_events
-    bar = _bar(progress, int(round(s.relax_max_time / dt)), f"relax {tag}")
-    try:
-        quiet = _until(sim, s, s.relax_min_time, s.relax_max_time,
-                       lambda sim: sim.kinetic_energy()[0] / sim.radii.size < threshold, bar)
-    finally:
-        if bar is not None:
-            bar.close()
-    # The drag acts on translation only, and a primary spinning about the axis of its bond
-    # has no slip and no damping (no rolling or twisting resistance, SPEC 4): zero the spins.
-    spin_energy = sim.kinetic_energy()[1] / sim.radii.size
-    sim.angular_velocities[:] = 0.0
-    log.append(_record(sim, "relaxation", step0, t0, breaks0, kinetic_energy_threshold_j=threshold, converged=quiet,
-                       removed_spin_energy_per_particle_j=spin_energy))
+    mark = _mark(sim)
+    with _bar(progress, int(round(s.relax_max_time / dt)), f"relax {tag}") as bar:
+        quiet = _until(sim, s, s.relax_min_time, s.relax_max_time, lambda sim: _ke_per_particle(sim) < threshold, bar)
+    log.append(_record(sim, "relaxation", mark, kinetic_energy_threshold_j=threshold, converged=quiet))
     if not quiet:
         warnings.warn(f"{tag}: relaxation did not reach KE/particle < {threshold:.3e} J in "
                       f"{s.relax_max_time:.3e} s", PreparationWarning, stacklevel=3)
 
     # stage 5: quiet check, no drag
     sim.drag_rate = 0.0
-    t0, step0, breaks0 = wallclock.perf_counter(), sim.step, sim.bond_break_events
-    bar = _bar(progress, int(round(s.quiet_time / dt)), f"quiet {tag}")
-    try:
-        _run(sim, int(round(s.quiet_time / dt)), bar)
-    finally:
-        if bar is not None:
-            bar.close()
-    entry = _record(sim, "quiet", step0, t0, breaks0)
+    mark = _mark(sim)
+    n_quiet = int(round(s.quiet_time / dt))
+    with _bar(progress, n_quiet, f"quiet {tag}") as bar:
+        _run(sim, n_quiet, bar)
+    entry = _record(sim, "quiet", mark)
     log.append(entry)
     if surface_energy > 0 and (entry["bond_breaks"] or entry["fragments"] != 1):
         warnings.warn(f"{tag}: the quiet check broke {entry['bond_breaks']} bonds and left "
                       f"{entry['fragments']} fragments", PreparationWarning, stacklevel=3)
 
     state = sim.contact_state()
+    # Break counters start from zero in the agglomerate, so that a run restarted from it
+    # (`Simulation.bond_break_events`) counts its own breaks; the log keeps the preparation's.
+    state["history_i"][:, BREAKS] = 0
+    state["wall_history_i"][:, BREAKS] = 0
     return Agglomerate(
         positions=sim.positions.copy(), radii=sim.radii.copy(), velocities=sim.velocities.copy(),
         angular_velocities=sim.angular_velocities.copy(), contacts=state, surface_energy=float(surface_energy),

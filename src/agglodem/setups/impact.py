@@ -290,12 +290,16 @@ class ImpactRun:
         except OSError as exc:
             raise InputError(f"cannot create the run folder {out}: {exc.strerror}; choose another path") from exc
         if resume and (out / "config.json").exists():
-            saved = json.loads((out / "config.json").read_text())
-            if _comparable(saved) != _comparable(self.config):
-                raise InputError(f"{out} holds a run with other settings; resume needs the same agglomerate "
-                                 f"and settings (or use --overwrite)")
+            self.check_same_run()
         else:
             atomic_write_json(out / "config.json", self.config)
+
+    def check_same_run(self):
+        """Refuse to resume a folder whose run had another agglomerate or other settings."""
+        saved = json.loads((self.output / "config.json").read_text())
+        if _comparable(saved) != _comparable(self.config):
+            raise InputError(f"{self.output} holds a run with other settings; resume needs the same agglomerate "
+                             f"and settings (or use --overwrite)")
 
     def try_resume(self):
         """Load the checkpoint if there is one; True if the run continues from it."""
@@ -531,6 +535,7 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
     if output is not None:
         out = Path(output)
         if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():
+            run.check_same_run()
             return load_result(out)
         run.prepare_output(overwrite=overwrite, resume=resume)
         if resume:

@@ -1,0 +1,429 @@
+"""Figures of a regime-map study folder (paper Figs 1, 2, 5, 7, 10, 11, 13).
+
+`plot_study(study_dir)` reads the study (study.toml), its finished points (points/*/summary.json
+and fragments.csv; or results.parquet / results.csv when the folder holds only a table),
+refreshes results.csv, results.parquet and master_curve.json, and writes into study_dir/figures/,
+each file under a temporary name that is then renamed:
+
+  regime_map.png                Fig. 1: V against gamma, log axes, one marker per regime. A point
+                                run with several rotations shows its most frequent regime and, when
+                                the rotations disagree, how many agree ("3/4"). Points of the study
+                                not finished yet are small grey crosses.
+  reproducibility.png           Fig. 2: largest fragment size (primaries) for each rotation of the
+                                points run with more than one, N = number of fragments on each bar;
+                                one panel per point (rows gamma, columns V).
+  restitution.png               Fig. 5: coefficient of restitution against V in the rebound regime,
+                                one series per gamma: mean over rotations, error bars their
+                                standard deviation, and a least-squares line per gamma.
+  coordination.png              Fig. 7: coordination number before and after the impact for each
+                                gamma at one V (0.2 m/s when the study has it, else the V with the
+                                most regimes), the bar after coloured by regime.
+  fragment_speed.png            Fig. 10: |v|/V of each fragment at the end of the run against its
+                                fragment fraction, one series per V, at one gamma (0.02 J/m^2 when
+                                the study has it, else the gamma with the most broken points).
+  fragment_vertical_velocity.png
+                                Fig. 11: v_z/V against fragment fraction, one series per gamma, at
+                                one V (1 m/s when present, else the V with the most broken points).
+  damage_ratio.png              Fig. 13: damage ratio against Delta, log axes, one marker per
+                                regime, with the fitted master curve (`sweeps.master_curve`).
+                                Points left out of the fit are hollow; D = 0 points are drawn on the
+                                lower edge as downward triangles.
+
+Fragment velocities are those at the end of each run (the paper's Figs 10 and 11 take a fixed
+time, 63 and 47 us after impact); rotation 0 of each point is used. A figure with no data to show
+says so on its axes rather than being left out, so a study always gives the same files.
+Drawn with matplotlib's Agg canvas through `matplotlib.figure.Figure` (no pyplot).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from agglodem.errors import InputError
+from agglodem.io.atomic import atomic_path
+
+DPI = 150
+
+#: Marker and colour of each regime (SPEC 10), in the order of the legend.
+REGIME_STYLE = {
+    "rebound": ("o", "#1f77b4"),
+    "vibration": ("s", "#2ca02c"),
+    "fragmentation": ("^", "#ff7f0e"),
+    "pancaking": ("D", "#8c564b"),
+    "shattering": ("X", "#d62728"),
+}
+UNKNOWN_STYLE = ("P", "#7f7f7f")
+
+FIGURES = ("regime_map.png", "reproducibility.png", "restitution.png", "coordination.png", "fragment_speed.png",
+           "fragment_vertical_velocity.png", "damage_ratio.png")
+
+
+def _style(regime):
+    return REGIME_STYLE.get(str(regime), UNKNOWN_STYLE)
+
+
+def _save(fig, path):
+    FigureCanvasAgg(fig)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=DPI)
+
+
+def _empty(ax, text):
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, wrap=True, color="#555555")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _regime_legend(ax, regimes, **kwargs):
+    handles = [Line2D([], [], ls="", marker=_style(r)[0], color=_style(r)[1], label=r, markersize=8)
+               for r in REGIME_STYLE if r in set(regimes)]
+    if handles:
+        ax.legend(handles=handles, **kwargs)
+
+
+def _g(value):
+    return f"{value:g}"
+
+
+# --- reading the folder -------------------------------------------------------------------------
+
+
+class StudyData:
+    """The table of a study folder, the study (None for a bare table) and its master curve."""
+
+    def __init__(self, study_dir):
+        from agglodem.sweeps.master_curve import fit_study, read_master_curve
+        from agglodem.sweeps.study import load_study, read_results, write_results
+
+        self.folder = Path(study_dir)
+        if not self.folder.is_dir():
+            raise InputError(f"{self.folder} is not a folder")
+        self.study = None
+        if (self.folder / "study.toml").is_file():
+            self.study = load_study(self.folder / "study.toml")
+            self.table = write_results(self.study, self.folder)
+            self.master_curve = fit_study(self.folder, self.table, self.study)
+        else:
+            self.table = read_results(self.folder)
+            self.master_curve = read_master_curve(self.folder) or self._fit_bare()
+
+    def _fit_bare(self):
+        from agglodem.io.atomic import atomic_write_json
+        from agglodem.sweeps.master_curve import fit_master_curve, select_for_fit
+
+        used, _ = select_for_fit(self.table)
+        result = fit_master_curve(used["delta"], used["damage_ratio"]) | {"excluded_regimes": ["pancaking"]}
+        atomic_write_json(self.folder / "master_curve.json", result)
+        return result
+
+    def fragments(self, row):
+        """The fragments.csv of a table row's point, or None."""
+        import pandas as pd
+
+        path = self.folder / str(row.get("point_dir", Path("points") / str(row["point"]))) / "fragments.csv"
+        return pd.read_csv(path) if path.is_file() else None
+
+    def unfinished(self):
+        """(gamma, V) of the study's points with no row yet."""
+        if self.study is None:
+            return []
+        done = set(self.table["point"]) if len(self.table) else set()
+        return sorted({(p.surface_energy, p.velocity) for p in self.study.points() if p.name not in done})
+
+    def label(self):
+        n = self.table["n_particles"].iloc[0] if len(self.table) and "n_particles" in self.table else None
+        name = self.study.name if self.study is not None else self.folder.name
+        return f"{name}" + (f" · N = {int(n)}" if n is not None else "")
+
+
+def _cells(table):
+    """{(gamma, V): rows} of a table."""
+    if len(table) == 0:
+        return {}
+    return {(float(g), float(v)): rows for (g, v), rows in table.groupby(["surface_energy_j_m2", "velocity_m_s"])}
+
+
+def plot_study(study_dir):
+    """Draw the figures of a study folder into study_dir/figures/; returns the files written."""
+    data = StudyData(study_dir)
+    out = data.folder / "figures"
+    out.mkdir(exist_ok=True)
+    makers = {
+        "regime_map.png": regime_map_figure,
+        "reproducibility.png": reproducibility_figure,
+        "restitution.png": restitution_figure,
+        "coordination.png": coordination_figure,
+        "fragment_speed.png": fragment_speed_figure,
+        "fragment_vertical_velocity.png": fragment_vertical_velocity_figure,
+        "damage_ratio.png": damage_ratio_figure,
+    }
+    written = []
+    for name, make in makers.items():
+        path = out / name
+        _save(make(data), path)
+        written.append(path)
+    return written
+
+
+# --- Fig. 1 -------------------------------------------------------------------------------------
+
+
+def regime_map_figure(data):
+    fig = Figure(figsize=(7.0, 5.0))
+    ax = fig.add_subplot()
+    cells = _cells(data.table)
+    regimes = []
+    for (g, v), rows in cells.items():
+        counts = Counter(rows["regime"])
+        regime, n = counts.most_common(1)[0]
+        regimes.append(regime)
+        marker, colour = _style(regime)
+        ax.scatter([g], [v], marker=marker, color=colour, s=80, zorder=3, edgecolors="black", linewidths=0.5)
+        if n < len(rows):
+            ax.annotate(f"{n}/{len(rows)}", (g, v), textcoords="offset points", xytext=(7, 6), fontsize=7)
+    todo = data.unfinished()
+    if todo:
+        ax.scatter([g for g, _ in todo], [v for _, v in todo], marker="+", color="#bbbbbb", s=30, zorder=2,
+                   label="not finished")
+    if not cells and not todo:
+        _empty(ax, "no finished points")
+        return fig
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("surface energy γ [J/m²]")
+    ax.set_ylabel("impact velocity V [m/s]")
+    ax.set_title(f"Post-impact regimes (Fig. 1) · {data.label()}", fontsize=10)
+    ax.grid(True, which="major", alpha=0.3)
+    _regime_legend(ax, regimes, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    fig.subplots_adjust(right=0.75)
+    return fig
+
+
+# --- Fig. 2 -------------------------------------------------------------------------------------
+
+
+def reproducibility_figure(data):
+    cells = {k: rows for k, rows in _cells(data.table).items() if len(rows) > 1}
+    if not cells:
+        fig = Figure(figsize=(6.0, 3.5))
+        _empty(fig.add_subplot(), "no point was run with more than one rotation\n"
+                                  "(add [[repeats]] with rotations > 1 to the study)")
+        return fig
+    gammas = sorted({g for g, _ in cells})
+    velocities = sorted({v for _, v in cells})
+    fig = Figure(figsize=(max(6.0, 3.0 * len(velocities) + 1.0), 2.8 * len(gammas) + 1.4))
+    axes = fig.subplots(len(gammas), len(velocities), squeeze=False)
+    for i, g in enumerate(gammas):
+        for j, v in enumerate(velocities):
+            ax = axes[i][j]
+            rows = cells.get((g, v))
+            if rows is None:
+                ax.set_axis_off()
+                continue
+            rows = rows.sort_values("rotation")
+            x = np.arange(len(rows))
+            colours = [_style(r)[1] for r in rows["regime"]]
+            ax.bar(x, rows["largest_fragment_size"], color=colours, edgecolor="black", linewidth=0.5)
+            for xi, (size, nf) in enumerate(zip(rows["largest_fragment_size"], rows["n_fragments"])):
+                ax.annotate(f"N={int(nf)}", (xi, size), textcoords="offset points", xytext=(0, 2), ha="center",
+                            fontsize=7)
+            ax.set_xticks(x, [f"r{int(r)}" for r in rows["rotation"]])
+            ax.set_ylim(0, max(float(rows["largest_fragment_size"].max()) * 1.18, 1.0))
+            ax.set_title(f"γ = {_g(g)} J/m², V = {_g(v)} m/s", fontsize=9)
+            if j == 0:
+                ax.set_ylabel("largest fragment [primaries]")
+    fig.suptitle(f"Largest fragment over impact orientations (Fig. 2)\n{data.label()}", fontsize=10)
+    shown = set().union(*(set(rows["regime"]) for rows in cells.values()))
+    handles = [Line2D([], [], ls="", marker="s", color=_style(r)[1], label=r) for r in REGIME_STYLE if r in shown]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig
+
+
+# --- Fig. 5 -------------------------------------------------------------------------------------
+
+
+def restitution_figure(data):
+    fig = Figure(figsize=(6.0, 4.2))
+    ax = fig.add_subplot()
+    t = data.table
+    rebound = t[(t["regime"] == "rebound")] if len(t) else t
+    if "coefficient_of_restitution" in t:
+        rebound = rebound[np.isfinite(rebound["coefficient_of_restitution"].astype(float))]
+    if len(rebound) == 0:
+        _empty(ax, "no point in the rebound regime")
+        return fig
+    for g, rows in rebound.groupby("surface_energy_j_m2"):
+        stats = rows.groupby("velocity_m_s")["coefficient_of_restitution"].agg(["mean", "std", "count"])
+        v = stats.index.to_numpy(dtype=float)
+        err = np.nan_to_num(stats["std"].to_numpy(dtype=float))
+        line = ax.errorbar(v, stats["mean"], yerr=err, marker="o", ls="", capsize=3, label=f"γ = {_g(g)} J/m²")
+        if len(v) >= 2:
+            slope, intercept = np.polyfit(v, stats["mean"].to_numpy(dtype=float), 1)
+            vv = np.linspace(v.min(), v.max(), 50)
+            ax.plot(vv, slope * vv + intercept, ls="--", color=line[0].get_color(), lw=1,
+                    label=f"fit: {intercept:.3f} {'-' if slope < 0 else '+'} {abs(slope):.3g} V")
+    ax.set_xlabel("impact velocity V [m/s]")
+    ax.set_ylabel("coefficient of restitution")
+    ax.set_title(f"Rebound: coefficient of restitution (Fig. 5) · {data.label()}", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+# --- Fig. 7 -------------------------------------------------------------------------------------
+
+
+def _pick(values, preferred, score):
+    """`preferred` if among `values`, else the value of highest score (ties: the smallest value)."""
+    values = sorted(values)
+    for v in values:
+        if math.isclose(v, preferred, rel_tol=1e-9):
+            return v
+    return max(values, key=lambda v: (score(v), -v)) if values else None
+
+
+def coordination_figure(data):
+    fig = Figure(figsize=(7.0, 4.2))
+    ax = fig.add_subplot()
+    t = data.table
+    if len(t) == 0:
+        _empty(ax, "no finished points")
+        return fig
+    v0 = _pick(set(t["velocity_m_s"]), 0.2, lambda v: t[t["velocity_m_s"] == v]["regime"].nunique())
+    rows = t[t["velocity_m_s"] == v0]
+    stats = rows.groupby("surface_energy_j_m2").agg(
+        before=("coordination_number_initial", "mean"), after=("coordination_number_final", "mean"),
+        regime=("regime", lambda r: Counter(r).most_common(1)[0][0]))
+    x = np.arange(len(stats))
+    w = 0.38
+    ax.bar(x - w / 2, stats["before"], w, color="#cccccc", edgecolor="black", linewidth=0.5, label="before impact")
+    ax.bar(x + w / 2, stats["after"], w, color=[_style(r)[1] for r in stats["regime"]], edgecolor="black",
+           linewidth=0.5, label="after impact")
+    ax.set_xticks(x, [f"{_g(g)}\n{r}" for g, r in zip(stats.index, stats["regime"])], fontsize=7)
+    ax.set_xlabel("surface energy γ [J/m²] and regime")
+    ax.set_ylabel("mean coordination number")
+    ax.set_title(f"Coordination number by regime, V = {_g(v0)} m/s (Fig. 7) · {data.label()}", fontsize=10)
+    handles = [Line2D([], [], ls="", marker="s", color="#cccccc", markeredgecolor="black", label="before impact")]
+    handles += [Line2D([], [], ls="", marker="s", color=_style(r)[1], label=f"after: {r}")
+                for r in REGIME_STYLE if r in set(stats["regime"])]
+    ax.legend(handles=handles, fontsize=7, loc="upper left")
+    ax.set_ylim(0, float(max(stats["before"].max(), stats["after"].max())) * 1.35 + 1e-9)
+    fig.tight_layout()
+    return fig
+
+
+# --- Figs 10, 11 --------------------------------------------------------------------------------
+
+
+def _broken(t):
+    return t[(t["broken_off_fraction"] > 0) & (t["rotation"] == 0)] if len(t) else t
+
+
+def _fragment_figure(data, fixed_column, preferred, series_column, value_column, ylabel, title, fixed_unit,
+                     series_unit):
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = fig.add_subplot()
+    broken = _broken(data.table)
+    if len(broken) == 0:
+        _empty(ax, "no point broke (no fragments to show)")
+        return fig
+    def score(x):  # most points in the fragmentation regime, then most broken points
+        rows = broken[broken[fixed_column] == x]
+        return int((rows["regime"] == "fragmentation").sum()), len(rows)
+
+    fixed = _pick(set(broken[fixed_column]), preferred, score)
+    rows = broken[broken[fixed_column] == fixed].sort_values(series_column)
+    drawn = 0
+    for _, row in rows.iterrows():
+        frags = data.fragments(row)
+        if frags is None or len(frags) == 0:
+            continue
+        ax.scatter(frags["fragment_fraction"], frags[value_column], s=14, alpha=0.7,
+                   label=f"{series_unit[0]} = {_g(row[series_column])} {series_unit[1]} ({row['regime']})")
+        drawn += 1
+    if not drawn:
+        _empty(ax, "no fragments.csv in the point folders")
+        return fig
+    ax.set_xscale("log")
+    ax.axhline(0.0, color="black", lw=0.5)
+    ax.set_xlabel("fragment fraction (primaries in the fragment / N)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{title}, {fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run · {data.label()}",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def fragment_speed_figure(data):
+    return _fragment_figure(data, "surface_energy_j_m2", 0.02, "velocity_m_s", "speed_over_v", "|v| / V",
+                            "Fragment speed (Fig. 10)", ("γ", "J/m²"), ("V", "m/s"))
+
+
+def fragment_vertical_velocity_figure(data):
+    return _fragment_figure(data, "velocity_m_s", 1.0, "surface_energy_j_m2", "vz_over_v", "v_z / V",
+                            "Fragment vertical velocity (Fig. 11)", ("V", "m/s"), ("γ", "J/m²"))
+
+
+# --- Fig. 13 ------------------------------------------------------------------------------------
+
+
+def damage_ratio_figure(data):
+    from agglodem.sweeps.master_curve import damage_model
+
+    fig = Figure(figsize=(6.6, 4.6))
+    ax = fig.add_subplot()
+    t = data.table
+    if len(t) == 0:
+        _empty(ax, "no finished points")
+        return fig
+    t = t[np.isfinite(t["delta"].astype(float))]
+    mc = data.master_curve or {}
+    excluded = set(mc.get("excluded_regimes", ()))
+    positive = t[t["damage_ratio"] > 0]["damage_ratio"]
+    floor = 10 ** math.floor(math.log10(positive.min())) / 3 if len(positive) else 1e-3
+    for regime, rows in t.groupby("regime"):
+        marker, colour = _style(regime)
+        hollow = regime in excluded
+        for zero, part in ((False, rows[rows["damage_ratio"] > 0]), (True, rows[rows["damage_ratio"] <= 0])):
+            if len(part) == 0:
+                continue
+            y = np.full(len(part), floor) if zero else part["damage_ratio"]
+            ax.scatter(part["delta"], y, marker="v" if zero else marker, s=40, zorder=3,
+                       facecolors="none" if hollow else colour, edgecolors=colour, linewidths=1.2)
+    if mc.get("fitted"):
+        lo, hi = float(t["delta"].min()), float(t["delta"].max())
+        d = np.logspace(math.log10(lo) - 0.3, math.log10(hi) + 0.3, 200)
+        ax.plot(d, damage_model(d, mc["delta0"], mc["exponent_k"], mc["model"]), color="black", lw=1.2,
+                label=f"{mc['formula']}\nΔ0 = {mc['delta0']:.3g}, k = {mc['exponent_k']:.3g}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_ylim(floor / 1.5, 1.5)
+    ax.set_xlabel("Δ = ρ R^{5/3} E^{2/3} V² / γ^{5/3}".replace("^{5/3}", "⁵ᐟ³").replace("^{2/3}", "²ᐟ³"))
+    ax.set_ylabel("damage ratio (broken / bonds at impact)")
+    ax.set_title(f"Damage ratio against Δ (Fig. 13) · {data.label()}", fontsize=10)
+    handles = [Line2D([], [], ls="", marker=_style(r)[0], color=_style(r)[1],
+                      markerfacecolor="none" if r in excluded else _style(r)[1],
+                      label=r + (" (not fitted)" if r in excluded else "")) for r in REGIME_STYLE
+               if r in set(t["regime"])]
+    if (t["damage_ratio"] <= 0).any():
+        handles.append(Line2D([], [], ls="", marker="v", color="#555555", markerfacecolor="none",
+                              label="D = 0 (on the lower edge)"))
+    handles += ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, fontsize=7, loc="lower right")
+    ax.grid(True, which="major", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+__all__ = ["plot_study", "FIGURES", "REGIME_STYLE", "StudyData"]

@@ -1,0 +1,176 @@
+"""Impact runs on small agglomerates: physics sanity, bookkeeping, outputs, resume."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import agglodem
+from agglodem.errors import InputError
+from agglodem.setups.impact import ImpactRun, ImpactSettings, contact_time_after_release, place_for_impact
+
+N_SMALL = 200
+
+
+@pytest.fixture(scope="module")
+def family(tmp_path_factory):
+    """One 200-primary packing ramped to gamma = 1e-7 and 1 J/m^2 (SPEC 7), saved to files."""
+    folder = tmp_path_factory.mktemp("family")
+    members = agglodem.build_agglomerate(N_SMALL, surface_energy=[1e-7, 1.0], seed=11)
+    paths = {}
+    for agg in members:
+        paths[agg.surface_energy] = folder / f"agg_{agg.surface_energy:g}.h5"
+        agg.save(paths[agg.surface_energy])
+    return {agg.surface_energy: agg for agg in members}, paths
+
+
+def test_contact_time_solves_the_approach_under_gravity():
+    t = contact_time_after_release(1e-7, 0.002)
+    assert 0.002 * t + 0.5 * 9.81 * t * t == pytest.approx(1e-7, rel=1e-12)  # exact kinematics
+
+
+def test_placement_puts_the_lowest_surface_one_gap_above_the_wall_and_rotates_history(family):
+    agg = family[0][1.0]
+    settings = ImpactSettings(velocity=0.2, rotation_seed=4)
+    x, contacts = place_for_impact(agg, settings)
+    assert (x[:, 2] - agg.radii).min() == pytest.approx(settings.gap, rel=1e-9)
+    # a rotation keeps every pair distance and every tangential-force magnitude
+    i, j = agg.contacts["pair_i"], agg.contacts["pair_j"]
+    d0 = np.linalg.norm(agg.positions[j] - agg.positions[i], axis=1)
+    d1 = np.linalg.norm(x[j] - x[i], axis=1)
+    np.testing.assert_allclose(d1, d0, rtol=1e-12)  # rounding of one rotation
+    f0 = np.linalg.norm(agg.contacts["history_f"][:, :3], axis=1)
+    f1 = np.linalg.norm(contacts["history_f"][:, :3], axis=1)
+    np.testing.assert_allclose(f1, f0, rtol=1e-12, atol=0)
+
+
+def test_strong_agglomerate_at_low_speed_stays_intact(family):
+    result = agglodem.impact(family[0][1.0], 0.02, end_time=40e-6)
+    s = result.summary
+    assert s["broken_off_fraction"] == 0.0
+    assert s["n_fragments"] == 1
+    assert s["regime"] == "vibration"  # intact, and V <= 0.14 m/s cannot reach H (SPEC 10)
+
+
+def test_weak_agglomerate_at_high_speed_shatters(family):
+    result = agglodem.impact(family[0][1e-7], 5.0, end_time=15e-6)
+    s = result.summary
+    assert s["regime"] == "shattering"
+    assert s["broken_off_fraction"] > 0.9
+    assert s["damage_ratio"] > 0.9
+    # the fragment table accounts for every primary exactly once
+    assert result.fragments["size"].sum() == N_SMALL
+
+
+def test_momentum_before_contact_is_the_free_fall_of_the_agglomerate(family):
+    # before touching the wall only gravity acts on the whole: p_z = -M (V + g t)
+    agg = family[0][1.0]
+    run = ImpactRun(agg, ImpactSettings(velocity=0.5, gap=2e-6, end_time=6e-6, early_stop=False))
+    run.sim.run(2e-6)
+    p = (run.sim.masses[:, None] * run.sim.velocities).sum(axis=0)
+    total = run.sim.masses.sum()
+    assert p[2] == pytest.approx(-total * (0.5 + 9.81 * run.sim.time), rel=1e-9)  # contact forces cancel
+    assert abs(p[0]) < 1e-12 * total and abs(p[1]) < 1e-12 * total
+
+
+def test_bond_bookkeeping_is_consistent(family):
+    run = ImpactRun(family[0][1e-7], ImpactSettings(velocity=3.0, end_time=10e-6))
+    result = run.run()
+    s = result.summary
+    n_impact = run.state.bonds_at_impact[0].size
+    now = run.sim.bonds()
+    # every bond lost since impact took at least one break event
+    lost = n_impact - np.count_nonzero(np.isin(run.state.bonds_at_impact[0] * N_SMALL + run.state.bonds_at_impact[1],
+                                               now["i"] * N_SMALL + now["j"]))
+    assert s["bond_break_events"] >= lost
+    assert s["damage_ratio"] == pytest.approx(lost / n_impact, rel=1e-12)
+    assert s["coordination_number_final"] == pytest.approx(2 * now["i"].size / N_SMALL, rel=1e-12)
+
+
+def test_run_folder_holds_every_output(family, tmp_path):
+    out = tmp_path / "run"
+    result = agglodem.impact(family[0][1e-7], 1.0, output=out, end_time=6e-6)
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("regime", "velocity_m_s", "surface_energy_j_m2", "n_particles", "broken_off_fraction",
+                "primary_fraction", "largest_fragment_size", "n_fragments", "damage_ratio", "delta",
+                "coefficient_of_restitution", "coordination_number_initial", "coordination_number_final",
+                "simulated_time_s", "steps", "wall_time_s", "agglodem_version"):
+        assert key in summary
+    assert summary == json.loads(json.dumps(result.summary))
+    assert (out / "config.json").exists() and (out / "fragments.csv").exists()
+    assert (out / "timeseries.h5").exists()
+    assert (out / "snapshots" / "particles.pvd").exists()
+    assert not (out / "checkpoint.h5").exists()  # removed once finished
+    loaded = agglodem.load_result(out)
+    assert loaded.summary == summary
+
+
+def test_a_folder_holding_a_run_is_not_overwritten_silently(family, tmp_path):
+    out = tmp_path / "run"
+    agglodem.impact(family[0][1.0], 0.2, output=out, end_time=2e-6)
+    with pytest.raises(InputError, match="already holds a run"):
+        agglodem.impact(family[0][1.0], 0.2, output=out, end_time=2e-6)
+    agglodem.impact(family[0][1.0], 0.2, output=out, end_time=2e-6, overwrite=True)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"velocity": 0.0}, "velocity"),
+    ({"velocity": -1.0}, "velocity"),
+    ({"velocity": float("nan")}, "velocity"),
+    ({"velocity": 1.0, "end_time": 1e-9}, "before the agglomerate reaches the wall"),
+])
+def test_bad_impact_input_is_refused(family, kwargs, match):
+    v = kwargs.pop("velocity")
+    with pytest.raises(InputError, match=match):
+        agglodem.impact(family[0][1.0], v, **kwargs)
+
+
+def test_missing_agglomerate_file_is_a_clear_error(tmp_path):
+    with pytest.raises(InputError, match="no such file"):
+        agglodem.impact(tmp_path / "nope.h5", 1.0)
+
+
+def _impact_cli(*args):
+    return subprocess.run([sys.executable, "-m", "agglodem.cli.main", "impact", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def test_resume_after_a_kill_ends_bit_identical(family, tmp_path):
+    path = family[1][1e-7]
+    common = ["--velocity", "2.0", "--end-time", "8e-6", "--rotation-seed", "3", "--no-figures"]
+    ref = _impact_cli(path, *common, "--output", tmp_path / "ref")
+    assert ref.returncode == 0, ref.stderr
+    # the same run, killed once its first checkpoint is written, then resumed
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "agglodem.cli.main", "impact", str(path), *common,
+                             "--checkpoint-interval", "0", "--output", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    import time
+
+    deadline = time.monotonic() + 300
+    while not (out / "checkpoint.h5").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    assert (out / "checkpoint.h5").exists() and not (out / "summary.json").exists()
+    resumed = _impact_cli(path, *common, "--output", out, "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    a = agglodem.load_result(tmp_path / "ref")
+    b = agglodem.load_result(out)
+    for key in a.timeseries:
+        assert np.array_equal(a.timeseries[key], b.timeseries[key]), key
+    assert a.fragments.equals(b.fragments)
+    skip = {"wall_time_s", "particle_steps_per_s"}
+    assert {k: v for k, v in a.summary.items() if k not in skip} == {
+        k: v for k, v in b.summary.items() if k not in skip}
+
+
+def test_resume_of_a_finished_run_with_other_settings_is_refused(family, tmp_path):
+    out = tmp_path / "run"
+    agglodem.impact(family[0][1.0], 0.2, output=out, end_time=2e-6)
+    again = agglodem.impact(family[0][1.0], 0.2, output=out, end_time=2e-6, resume=True)
+    assert again.summary["velocity_m_s"] == 0.2
+    with pytest.raises(InputError, match="other settings"):
+        agglodem.impact(family[0][1.0], 3.0, output=out, end_time=2e-6, resume=True)
