@@ -1,6 +1,5 @@
 """Shared fixtures: the default material (paper Table 2) and small clusters."""
 
-import numpy as np
 import pytest
 
 from agglodem.physics.materials import Material

@@ -478,7 +478,7 @@ def case_jkr_inversion(quick=False):
     out.append(check("alpha = -alpha_F: P/P_c", -5.0 / 9.0, at, 3e-8, "abs", "sqrt(eps) conditioning (SPEC 3)"))
     beyond = [jkr_root(-(1.0 + e) * CRITICAL_OVERLAP_UNIT) for e in (1e-12, 1e-6, 0.5)]
     out.append(check_true("beyond tear-off the root stays on the branch t >= 6^(-1/3)",
-                          all(t >= TEAR_OFF_T for t in beyond), f"t/t_F - 1 = "
+                          all(t >= TEAR_OFF_T for t in beyond), "t/t_F - 1 = "
                           + ", ".join(f"{t / TEAR_OFF_T - 1:.1e}" for t in beyond)))
     return out
 

@@ -12,6 +12,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import NamedTuple
 
+from ..config import check_known_keys
 from ..errors import InputError
 
 def _check_positive(name, value):
@@ -112,10 +113,7 @@ class Material:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Material":
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise InputError(f"unknown material keys {sorted(unknown)}; known: {sorted(known)}")
+        check_known_keys(cls, d, "material keys")
         return cls(**d)
 
 

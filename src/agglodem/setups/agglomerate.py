@@ -38,6 +38,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.fragments import fragment_labels, fragment_sizes
+from ..config import check_known_keys
 from ..errors import FileFormatError, InputError
 from ..io.hdf5_state import read_state, write_state
 from ..physics.contact.model import ContactOptions
@@ -140,10 +141,7 @@ class PreparationSettings:
 
     @classmethod
     def from_dict(cls, d: dict) -> "PreparationSettings":
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise InputError(f"unknown preparation settings {sorted(unknown)}; known: {sorted(known)}")
+        check_known_keys(cls, d, "preparation settings")
         return cls(**d)
 
 

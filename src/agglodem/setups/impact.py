@@ -23,7 +23,7 @@ import json
 import math
 import pickle
 import time as wallclock
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +40,7 @@ from ..analysis.measures import (
     primary_fraction,
 )
 from ..analysis.tracker import ImpactTracker
+from ..config import check_known_keys
 from ..errors import InputError
 from ..io.atomic import atomic_path, atomic_write_json
 from ..io.checkpoint import load_checkpoint, save_checkpoint
@@ -132,10 +133,7 @@ class ImpactSettings:
 
     @classmethod
     def from_dict(cls, d):
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise InputError(f"unknown impact settings {sorted(unknown)}")
+        check_known_keys(cls, d, "impact settings")
         d = dict(d)
         if "snapshot_times" in d:
             d["snapshot_times"] = tuple(d["snapshot_times"])

@@ -5,13 +5,14 @@ Every option defaults to the paper's reading; every result file records them.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from enum import IntEnum
 from typing import NamedTuple
 
 from numba import njit
 
 from ..._jit import JIT
+from ...config import check_known_keys
 from ...errors import InputError
 from ...state.contacts import BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING
 from ...state.contacts import T_2STAR, T_STAR, U_X, U_Y, U_Z
@@ -102,10 +103,7 @@ class ContactOptions:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ContactOptions":
-        known = {f.name for f in fields(cls)}
-        unknown = set(d) - known
-        if unknown:
-            raise InputError(f"unknown contact options {sorted(unknown)}; known: {sorted(known)}")
+        check_known_keys(cls, d, "contact options")
         return cls(**d)
 
     def flags(self) -> "ContactFlags":
