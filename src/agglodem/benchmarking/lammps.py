@@ -673,7 +673,7 @@ def main(argv=None) -> int:
     print(f"# LAMMPS {lammps_version(exe)} ({exe}); {len(radii)} spheres; {args.steps} steps; "
           f"median of {args.repeats}; load average before: {_load_average()}")
     print("# gamma_J_m2 speed_m_s dt_s ranks loop_time_s particle_steps_per_s atoms_end "
-          "loop_times_s pair_s neigh_s comm_s")
+          "loop_times_s pair_s neigh_s comm_s cpu_use_percent")
     indices = args.case if args.case is not None else range(len(IMPACT_CASES))
     for index in indices:
         case = IMPACT_CASES[index]
@@ -692,7 +692,7 @@ def main(argv=None) -> int:
                 f"{run['loop_time_s']:.4g} {run['particle_steps_per_s']:.4g} {run['n_atoms']} "
                 f"{','.join(f'{t:.4g}' for t in run['loop_times_s'])} "
                 f"{breakdown.get('Pair', math.nan):.3g} {breakdown.get('Neigh', math.nan):.3g} "
-                f"{breakdown.get('Comm', math.nan):.3g}",
+                f"{breakdown.get('Comm', math.nan):.3g} {run['cpu_use_percent']}",
                 flush=True,
             )
     print(f"# load average after: {_load_average()}")

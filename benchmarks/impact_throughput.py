@@ -1,0 +1,111 @@
+"""Impact throughput, agglodem beside LAMMPS, on one packed 5000-primary agglomerate.
+
+Times N steps of the three impacts (gamma = 1, V = 0.2, dt 5.3e-9), (gamma = 0.02,
+V = 1, dt 1.1e-9), (gamma = 1e-5, V = 5, dt 1.1e-9) with 1 and 2 numba threads, and,
+where `lmp` is installed, the same positions, speed, dt and step count in LAMMPS on 1
+and 2 MPI ranks (an input written from the same agglomerate), and prints the ratios.
+LAMMPS's JKR breaks bonds at maximum tension and has no peeling: this compares cost,
+not physics. Each agglodem measurement runs in its own process (numba's thread pool
+is per process); medians of --repeats.
+
+    python benchmarks/impact_throughput.py [--steps 2000] [--repeats 3] [--no-lammps]
+        [--agglomerate shared/data/agglomerate_5000_lammps.txt]
+
+The agglomerate is placed 0.1 um above the wall and every primary given (0, 0, -V),
+gravity on, the SPEC domain (as `agglodem impact`); bonds are those with alpha >= 0.
+agglodem's timed window starts after 500 warm-up steps (numba compilation); LAMMPS's
+loop time covers its steps 0..N (its setup is not in the loop time). Both windows hold
+the first contact with the wall (the gap closes in 0.5 us or less).
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "agglomerate_5000_lammps.txt"
+CASES = ((1.0, 0.2, 5.3e-9), (0.02, 1.0, 1.1e-9), (1e-5, 5.0, 1.1e-9))
+WARMUP_STEPS = 500
+
+
+def agglodem_rate(path, gamma, velocity, dt, steps, threads):
+    """particle-steps/s of `steps` impact steps after the warm-up (one process, `threads`)."""
+    import time
+
+    import agglodem
+    from agglodem.benchmarking.lammps import load_agglomerate_txt
+    from agglodem.simulation import DomainBox
+
+    x, r = load_agglomerate_txt(path)
+    x = x - x.mean(axis=0)
+    x[:, 2] += 1e-7 - (x[:, 2] - r).min()
+    v = np.zeros_like(x)
+    v[:, 2] = -velocity
+    sim = agglodem.Simulation(x, r, v, agglodem.Material(surface_energy=gamma), dt=dt, threads=threads,
+                              domain=DomainBox.around((0.0, 0.0)))
+    sim.run_steps(WARMUP_STEPS)
+    start = time.perf_counter()
+    sim.run_steps(steps)
+    elapsed = time.perf_counter() - start
+    return {"particle_steps_per_s": len(r) * steps / elapsed, "seconds": elapsed, "rebuilds": sim.n_rebuilds,
+            "bonds": int(len(sim.bonds()["i"]))}
+
+
+def lammps_rate(path, gamma, velocity, dt, steps, ranks, repeats, workdir):
+    from agglodem.benchmarking.lammps import load_agglomerate_txt, run_lammps_median, write_lammps_case
+
+    x, r = load_agglomerate_txt(path)
+    directory = Path(workdir) / f"g{gamma:g}_v{velocity:g}"
+    write_lammps_case(directory, x, r, surface_energy=gamma, velocity=velocity, dt=dt, n_steps=steps)
+    return run_lammps_median(directory, ranks, repeats=repeats)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--agglomerate", default=str(SHARED))
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--no-lammps", action="store_true")
+    parser.add_argument("--child", nargs=5, default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        gamma, velocity, dt, steps, threads = args.child
+        print(json.dumps(agglodem_rate(args.agglomerate, float(gamma), float(velocity), float(dt), int(steps),
+                                       int(threads))))
+        return
+    from agglodem.benchmarking.lammps import find_lammps, lammps_version
+
+    exe = None if args.no_lammps else find_lammps()
+    print(f"# {args.steps} steps per run, median of {args.repeats}; load average {os.getloadavg()[0]:.2f}; "
+          f"LAMMPS: {lammps_version(exe) if exe else 'not used'}")
+    print("gamma_J_m2  V_m_s  dt_s     cores  agglodem_pps  lammps_pps  ratio")
+    workdir = tempfile.mkdtemp(prefix="agglodem-bench-")
+    for gamma, velocity, dt in CASES:
+        for cores in args.threads:
+            rates = []
+            for _ in range(args.repeats):
+                out = subprocess.run(
+                    [sys.executable, __file__, "--agglomerate", args.agglomerate, "--child", str(gamma),
+                     str(velocity), str(dt), str(args.steps), str(cores)],
+                    check=True, capture_output=True, text=True).stdout
+                rates.append(json.loads(out.strip().splitlines()[-1])["particle_steps_per_s"])
+            ours = statistics.median(rates)
+            theirs = None
+            if exe:
+                theirs = lammps_rate(args.agglomerate, gamma, velocity, dt, args.steps, cores, args.repeats,
+                                     workdir)["particle_steps_per_s"]
+            ratio = f"{ours / theirs:.2f}" if theirs else "-"
+            print(f"{gamma:<10g}  {velocity:<5g}  {dt:<7.2g}  {cores:<5d}  {ours:<12.3e}  "
+                  f"{(f'{theirs:.3e}' if theirs else '-'):<10}  {ratio}", flush=True)
+    print(f"# load average after: {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
