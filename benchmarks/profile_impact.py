@@ -22,34 +22,33 @@ from agglodem.setups.impact import ImpactRun, ImpactSettings
 
 
 def profiled_advance(sim, timers):
-    """A replacement for Simulation._advance that times each kernel (one thread)."""
+    """A replacement for Simulation._advance that times each kernel."""
 
     def advance(n_steps):
-        force_sum = np.zeros(sim.positions.shape)
-        torque_sum = np.zeros(sim.positions.shape)
-        empty = np.zeros((0, 3))
         params, consts = sim._pair_params(), sim._constants()
         for _ in range(n_steps):
             t0 = time.perf_counter()
-            moved = stepper.kick_drift(sim.positions, sim.velocities, sim.angular_velocities, sim.acc, sim.ang_acc,
+            stale = stepper.kick_drift(sim.positions, sim.velocities, sim.angular_velocities, sim.acc, sim.ang_acc,
                                        sim.active, sim._ref_positions, sim.dt, 0.5 * sim.skin)
+            stepper.leave_domain(sim.positions, sim.velocities, sim.active, sim._domain(), sim.step + 1,
+                                 sim.exit_step, sim.exit_velocity)
             t1 = time.perf_counter()
             timers["integration"] += t1 - t0
-            if moved:
-                stepper.leave_domain(sim.positions, sim.velocities, sim.active, sim._domain(), sim.step + 1,
-                                     sim.exit_step, sim.exit_velocity)
+            if stale:
                 sim._rebuild()
                 t2 = time.perf_counter()
                 timers["neighbour search"] += t2 - t1
                 t1 = t2
-            stepper.pair_forces_summed(sim.positions, sim.velocities, sim.angular_velocities, sim.radii, sim.masses,
-                                       sim.active, sim.pair_i, sim.pair_j, sim.pair_hf, sim.pair_hi, force_sum,
-                                       torque_sum, sim.dt, params, sim._flags, consts)
+            n_pairs = sim.pair_i.shape[0]
+            pair_force, torque_i, torque_j = np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3))
+            stepper.pair_forces(sim.positions, sim.velocities, sim.angular_velocities, sim.radii, sim.masses,
+                                sim.active, sim.pair_i, sim.pair_j, sim.pair_hf, sim.pair_hi, pair_force, torque_i,
+                                torque_j, sim.dt, params, sim._flags, consts)
             t2 = time.perf_counter()
             timers["pair forces"] += t2 - t1
             stepper.gather_kick(sim.positions, sim.velocities, sim.angular_velocities, sim.acc, sim.ang_acc,
                                 sim.radii, sim.masses, sim.inertias, sim.active, sim._csr_start, sim._csr_entries,
-                                empty, empty, empty, force_sum, torque_sum, True, sim.wall_hf, sim.wall_hi,
+                                pair_force, torque_i, torque_j, sim.wall_hf, sim.wall_hi,
                                 sim.wall_force_per_particle, sim.dt, sim._wall_params, sim._flags, sim.wall,
                                 sim._body(), consts, True)
             timers["integration (wall, body forces, kick)"] += time.perf_counter() - t2

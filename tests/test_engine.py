@@ -117,6 +117,49 @@ def test_particles_leaving_the_domain_are_recorded_and_stop_interacting(material
     frozen = sim.positions[1].copy()
     sim.run(1e-6)
     assert np.array_equal(sim.positions[1], frozen)
+    # the exit is taken at the step it happens (checked every step, not at list rebuilds)
+    z, steps = 30e-6, 0
+    while z <= 40e-6:
+        z += 5e-9 * 5.0
+        steps += 1
+    assert sim.exit_step[1] == steps
+
+
+def _loose_cluster(n=60, seed=5, spacing=4.99e-6):
+    """Spheres of 2.5 um on a jittered cubic lattice (default spacing: all neighbours touch)."""
+    rng = np.random.default_rng(seed)
+    side = int(np.ceil(n ** (1 / 3)))
+    grid = np.stack(np.meshgrid(*[np.arange(side)] * 3, indexing="ij"), -1).reshape(-1, 3)[:n]
+    x = grid * spacing + rng.uniform(-5e-9, 5e-9, (n, 3))
+    v = rng.normal(0.0, 0.05, (n, 3))
+    return x, np.full(n, 2.5e-6), v
+
+
+def test_results_do_not_depend_on_the_verlet_skin():
+    # listed pairs out of contact add exact zeros, and history is kept for every contact:
+    # the skin changes the cost, never the trajectory
+    x, r, v = _loose_cluster()
+    runs = []
+    for skin in (0.05e-6, 0.25e-6, 1.5e-6):
+        sim = Simulation(x, r, v, Material(surface_energy=0.02), wall=False, gravity=False, dt=1e-9, skin=skin)
+        sim.run_steps(3000)
+        runs.append(sim)
+    assert runs[0].n_rebuilds > runs[2].n_rebuilds > 0
+    for other in runs[1:]:
+        assert np.array_equal(runs[0].positions, other.positions)
+        assert np.array_equal(runs[0].angular_velocities, other.angular_velocities)
+
+
+def test_a_cluster_flying_as_a_whole_needs_no_list_rebuild():
+    # the rebuild test is on displacements relative to a common vector: 2 m/s for 3 us
+    # moves every sphere 24 skins, but no pair closes
+    x, r, _ = _loose_cluster(spacing=5.3e-6)  # no contacts: no relative motion
+    v = np.tile([1.2, -0.4, 1.5], (len(r), 1))
+    sim = Simulation(x, r, v, Material(surface_energy=0.0), wall=False, gravity=False, dt=1e-9)
+    builds = sim.n_rebuilds
+    sim.run_steps(3000)
+    assert sim.n_rebuilds == builds
+    assert np.allclose(sim.positions - x, v * 3e-6, rtol=0, atol=1e-15)
 
 
 def test_wall_force_is_the_reaction_of_the_wall_contacts(material):

@@ -25,6 +25,8 @@ GRAVITY_M_S2 = 9.81
 
 #: Steps run in one numba call between Python-side checks (progress, stop requests).
 CHUNK_STEPS = 2000
+#: Verlet skin in units of the smallest radius: halves the rebuilds of 0.1 for ~15 % more listed pairs.
+DEFAULT_SKIN_FRACTION = 0.2
 
 
 class StabilityWarning(UserWarning):
@@ -73,7 +75,7 @@ class Simulation:
     angular_velocities (N, 3) [rad/s] (default zero); wall: the plane z = 0 is present;
     gravity: g = (0, 0, -9.81) m/s^2; domain: a `DomainBox` or None (no box);
     dt [s]: default 0.1 of the Rayleigh time (SPEC 6; `impact` picks Table 2's steps);
-    options: `ContactOptions`; skin [m]: Verlet skin (default 0.1 of the smallest radius).
+    options: `ContactOptions`; skin [m]: Verlet skin (default 0.2 of the smallest radius; results do not depend on it).
     contacts: history to start from (a dict as returned by `contact_state()`), else
     every pair with alpha >= 0 starts bonded (SPEC 3).
     """
@@ -102,7 +104,7 @@ class Simulation:
         self.wall = bool(wall)
         self.gravity = bool(gravity)
         self.domain = domain
-        self.skin = float(0.1 * radii.min() if skin is None else skin)
+        self.skin = float(DEFAULT_SKIN_FRACTION * radii.min() if skin is None else skin)
         if not (self.skin > 0 and math.isfinite(self.skin)):
             raise InputError(f"skin must be positive, got {skin!r}")
         self.threads = threads
@@ -289,7 +291,7 @@ class Simulation:
             self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
             self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step, self.exit_velocity,
             self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._domain(),
-            self._constants(), numba.get_num_threads() == 1)
+            self._constants())
         self.step += steps_done
         origin_step, origin_time = self._time_origin
         self.time = origin_time + (self.step - origin_step) * self.dt

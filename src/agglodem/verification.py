@@ -1001,12 +1001,16 @@ def case_bond_survives_rebuild(quick=False):
     """A bonded pair, pulled apart quasi-statically (displacement steps, zero velocity),
     keeps its bond through neighbour-list rebuilds anywhere in -alpha_F <= alpha < 0 and
     loses it just beyond -alpha_F. The skin (1e-3 alpha_F) is smaller than every stretch,
-    so the pair is kept only because it is bonded, not because it is a candidate."""
+    so the pair is kept only because it is bonded, not because it is a candidate. A free
+    third sphere far away is moved by more than the skin at each station, so that every
+    station's step rebuilds the list (a rigid shift of the pair would not: the list is
+    rebuilt on relative displacement)."""
     material = Material(surface_energy=GAMMA_STICKING)
     _, _, _, _, p_c, _, alpha_f = _pair_constants()
     skin = 1e-3 * alpha_f
-    x = np.array([[0.0, 0.0, 0.0], [2.0 * RADIUS, 0.0, 0.0]])
-    sim = Simulation(x, np.full(2, RADIUS), np.zeros((2, 3)), material, wall=False, gravity=False, dt=1e-11,
+    far = 100.0 * RADIUS
+    x = np.array([[0.0, 0.0, 0.0], [2.0 * RADIUS, 0.0, 0.0], [far, 0.0, 0.0]])
+    sim = Simulation(x, np.full(3, RADIUS), np.zeros((3, 3)), material, wall=False, gravity=False, dt=1e-11,
                      skin=skin, threads=1)
     stations = list(-np.linspace(0.01, 0.99, 12 if quick else 40)) + [
         MAX_TENSION_OVERLAP_RATIO, -0.999, -1.0 + 1e-6, -1.0 - 1e-6, -1.05]
@@ -1014,9 +1018,9 @@ def case_bond_survives_rebuild(quick=False):
     out = []
     failures = []
     for k, r in enumerate(stations):
-        shift = (k + 1) * 4.0 * skin  # rigid shift > skin/2: the next step rebuilds the list
-        sim.positions[0] = [0.0, shift, 0.0]
-        sim.positions[1] = [2.0 * RADIUS - r * alpha_f, shift, 0.0]
+        shift = (k + 1) * 4.0 * skin  # the far sphere moves > skin: the next step rebuilds the list
+        sim.positions[1] = [2.0 * RADIUS - r * alpha_f, 0.0, 0.0]
+        sim.positions[2] = [far, shift, 0.0]
         sim.velocities[:] = 0.0
         builds = sim.n_rebuilds
         sim.run_steps(1)

@@ -2,7 +2,8 @@
 
 One step:
   1. kick-drift (prange over particles): v += dt/2 a, w += dt/2 dw/dt, x += dt v;
-  2. if any particle moved more than skin/2 since the last build, rebuild the list;
+  2. take particles that left the domain out; if the displacements since the last
+     build spread by more than the skin (see kick_drift), rebuild the list;
   3. pair forces (prange over pairs): each pair writes its own force and torques
      and updates its own history row, with half-step velocities (SPEC 5);
   4. gather and kick (prange over particles): sum the pair terms in the fixed order
@@ -17,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .._jit import JIT, PJIT
+from .._jit import INLINE, JIT, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
 from ..physics.contact.model import apply_contact, contact_constants, lever_arm
 from ..state.contacts import BONDED
@@ -91,27 +92,42 @@ class Domain(NamedTuple):
 
 @njit(**PJIT)
 def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, half_skin):
-    """First half kick and drift; returns how many moved > skin/2 since the list build."""
+    """First half kick and drift; returns True when the neighbour list must be rebuilt.
+
+    Pair distances change only by relative motion: if every displacement d_i since
+    the build lies within skin/2 of one common vector c, no pair has closed by more
+    than the skin (|d_i - d_j| <= |d_i - c| + |c - d_j|). c is the centre of the
+    displacements' bounding box, so an agglomerate flying or bouncing as a whole
+    does not trigger rebuilds; the test is on the box's half-diagonal (an upper
+    bound of max |d_i - c|).
+    """
     n = positions.shape[0]
     h = 0.5 * dt
-    limit = half_skin * half_skin
-    moved = 0
+    lo_x = lo_y = lo_z = np.inf
+    hi_x = hi_y = hi_z = -np.inf
     for i in prange(n):
         if not active[i]:
             continue
-        d2 = 0.0
         for d in range(3):
             velocities[i, d] += h * acc[i, d]
             omegas[i, d] += h * ang_acc[i, d]
             positions[i, d] += dt * velocities[i, d]
-            s = positions[i, d] - ref_positions[i, d]
-            d2 += s * s
-        if d2 > limit:
-            moved += 1
-    return moved
+        sx = positions[i, 0] - ref_positions[i, 0]
+        sy = positions[i, 1] - ref_positions[i, 1]
+        sz = positions[i, 2] - ref_positions[i, 2]
+        lo_x = min(lo_x, sx)
+        lo_y = min(lo_y, sy)
+        lo_z = min(lo_z, sz)
+        hi_x = max(hi_x, sx)
+        hi_y = max(hi_y, sy)
+        hi_z = max(hi_z, sz)
+    if hi_x < lo_x:
+        return False  # no active particle
+    ex, ey, ez = hi_x - lo_x, hi_y - lo_y, hi_z - lo_z
+    return 0.25 * (ex * ex + ey * ey + ez * ez) > half_skin * half_skin
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def pair_contact(p, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, dt, params,
                  flags, consts):
     """One listed pair: (force on i, torque on i, torque on j) as 9 floats [N, N m] (SPEC 1, 3-5).
@@ -172,45 +188,13 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             consts)
 
 
-@njit(**JIT)
-def pair_forces_summed(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                       force_sum, torque_sum, dt, params, flags, consts):
-    """Serial pair loop adding straight into per-particle sums (one thread).
-
-    It adds each particle's terms in ascending pair index, zeros included: exactly
-    the order and operations of the CSR gather, so results are bit-identical to the
-    parallel path, and it saves the per-pair arrays and the gather.
-    """
-    force_sum[:, :] = 0.0
-    torque_sum[:, :] = 0.0
-    for p in range(pair_i.shape[0]):
-        i = pair_i[p]
-        j = pair_j[p]
-        fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = pair_contact(
-            p, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, dt, params, flags,
-            consts)
-        force_sum[i, 0] += fx
-        force_sum[i, 1] += fy
-        force_sum[i, 2] += fz
-        torque_sum[i, 0] += tix
-        torque_sum[i, 1] += tiy
-        torque_sum[i, 2] += tiz
-        force_sum[j, 0] -= fx
-        force_sum[j, 1] -= fy
-        force_sum[j, 2] -= fz
-        torque_sum[j, 0] += tjx
-        torque_sum[j, 1] += tjy
-        torque_sum[j, 2] += tjz
-
-
 @njit(**PJIT)
 def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                csr_start, csr_entries, pair_force, torque_i, torque_j, force_sum, torque_sum, summed,
+                csr_start, csr_entries, pair_force, torque_i, torque_j,
                 wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, second_kick):
     """Sum forces per particle, add wall and body forces, second half kick.
 
-    The pair terms come from the CSR gather over the per-pair arrays, or, with
-    `summed`, from force_sum / torque_sum (`pair_forces_summed`).
+    The pair terms are summed in the fixed order of the CSR index.
     Returns the number of particles whose state became non-finite.
     `second_kick` False evaluates accelerations only (start of a stage).
     """
@@ -223,33 +207,29 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
         wall_force[i, 2] = 0.0
         if not active[i]:
             continue
-        if summed:
-            fx, fy, fz = force_sum[i, 0], force_sum[i, 1], force_sum[i, 2]
-            mx, my, mz = torque_sum[i, 0], torque_sum[i, 1], torque_sum[i, 2]
-        else:
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            mx = 0.0
-            my = 0.0
-            mz = 0.0
-            for k in range(csr_start[i], csr_start[i + 1]):
-                e = csr_entries[k]
-                if e >= 0:
-                    fx += pair_force[e, 0]
-                    fy += pair_force[e, 1]
-                    fz += pair_force[e, 2]
-                    mx += torque_i[e, 0]
-                    my += torque_i[e, 1]
-                    mz += torque_i[e, 2]
-                else:
-                    p = -e - 1
-                    fx -= pair_force[p, 0]
-                    fy -= pair_force[p, 1]
-                    fz -= pair_force[p, 2]
-                    mx += torque_j[p, 0]
-                    my += torque_j[p, 1]
-                    mz += torque_j[p, 2]
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        mx = 0.0
+        my = 0.0
+        mz = 0.0
+        for k in range(csr_start[i], csr_start[i + 1]):
+            e = csr_entries[k]
+            if e >= 0:
+                fx += pair_force[e, 0]
+                fy += pair_force[e, 1]
+                fz += pair_force[e, 2]
+                mx += torque_i[e, 0]
+                my += torque_i[e, 1]
+                mz += torque_i[e, 2]
+            else:
+                p = -e - 1
+                fx -= pair_force[p, 0]
+                fy -= pair_force[p, 1]
+                fz -= pair_force[p, 2]
+                mx += torque_j[p, 0]
+                my += torque_j[p, 1]
+                mz += torque_j[p, 2]
         if wall_on:
             overlap = radii[i] - positions[i, 2]
             if overlap >= 0.0 or wall_hi[i, BONDED] != 0:
@@ -346,44 +326,39 @@ def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, h
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
             wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
-            pair_params, wall_params, flags, wall_on, body, domain, consts, summed):
+            pair_params, wall_params, flags, wall_on, body, domain, consts):
     """Run up to n_steps velocity-Verlet steps from step number `step`.
 
-    `summed`: use the serial pair loop with direct sums (one thread), else the
-    prange pair loop and CSR gather; both give bit-identical results.
+    The same code runs on any number of threads (prange pair loop, then the CSR
+    gather in a fixed order): results are bit-identical whatever the thread count.
 
     Returns (status, steps_done, n_bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
     n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
     """
-    n_pairs = pair_i.shape[0] if not summed else 0
+    n_pairs = pair_i.shape[0]
     pair_force = np.zeros((n_pairs, 3))
     torque_i = np.zeros((n_pairs, 3))
     torque_j = np.zeros((n_pairs, 3))
-    force_sum = np.zeros(positions.shape)
-    torque_sum = np.zeros(positions.shape)
     n_rebuilds = 0
     dropped = 0
     for k in range(n_steps):
-        moved = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin)
-        if moved > 0:
-            leave_domain(positions, velocities, active, domain, step + k + 1, exit_step, exit_velocity)
+        stale = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin)
+        # every step, so that an exit is recorded at its step whatever the skin
+        leave_domain(positions, velocities, active, domain, step + k + 1, exit_step, exit_velocity)
+        if stale:
             pair_i, pair_j, hf, hi, csr_start, csr_entries, d = rebuild(
                 positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi
             )
             dropped += d
             n_rebuilds += 1
-            if not summed and pair_i.shape[0] != pair_force.shape[0]:
+            if pair_i.shape[0] != pair_force.shape[0]:
                 pair_force = np.zeros((pair_i.shape[0], 3))
                 torque_i = np.zeros((pair_i.shape[0], 3))
                 torque_j = np.zeros((pair_i.shape[0], 3))
-        if summed:
-            pair_forces_summed(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                               force_sum, torque_sum, dt, pair_params, flags, consts)
-        else:
-            pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                        pair_force, torque_i, torque_j, dt, pair_params, flags, consts)
+        pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                    pair_force, torque_i, torque_j, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                          csr_start, csr_entries, pair_force, torque_i, torque_j, force_sum, torque_sum, summed,
+                          csr_start, csr_entries, pair_force, torque_i, torque_j,
                           wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, True)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
@@ -406,8 +381,7 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
     torque_j = np.zeros((n_pairs, 3))
     pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 pair_force, torque_i, torque_j, 0.0, pair_params, flags, consts)
-    sums = np.zeros((0, 3))
     bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                      csr_start, csr_entries, pair_force, torque_i, torque_j, sums, sums, False,
+                      csr_start, csr_entries, pair_force, torque_i, torque_j,
                       wall_hf, wall_hi, wall_force, 0.0, wall_params, flags, wall_on, body, consts, False)
     return bad, pair_force

@@ -8,9 +8,9 @@ Positions in m.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from .._jit import JIT, PJIT
+from .._jit import INLINE, JIT
 from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
 
 #: Use a dense cell table while the grid has at most this many cells per particle.
@@ -41,7 +41,7 @@ def _cell_keys(positions, active, cell_size):
     return cells, keys, dims
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def _insertion_sort(values, lo, hi):
     """Sort values[lo:hi] in place (short runs: a particle's few partners)."""
     for k in range(lo + 1, hi):
@@ -53,15 +53,17 @@ def _insertion_sort(values, lo, hi):
         values[m + 1] = v
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, slot, pi, pj,
                write):
-    """Partners j > i of every particle i of occupied cell c.
+    """Partners of every particle of occupied cell c that come later in cell order.
 
-    The three cells of a z-column have consecutive keys, so each of the 9
-    neighbouring columns is one run of `order`: read from the dense table, or
-    found by two binary searches per cell (not per particle). Counts into slot[i], or with `write` stores pairs at
-    slot[i] and advances it. Each i lies in one cell: no two threads share a slot.
+    Each pair is seen once: particle k_i (a position in cell order) pairs only with
+    positions k > k_i of the 27 neighbouring cells. The three cells of a z-column
+    have consecutive keys, so each of the 9 neighbouring columns is one run of
+    `order`: read from the dense table, or found by two binary searches per cell
+    (not per particle). Counts into slot[k_i], or with `write` stores the pair as
+    (min, max) particle index at slot[k_i] and advances it; no two threads share a slot.
     """
     first = order[cell_start[c]]
     cx, cy, cz = cells[first, 0] + 1, cells[first, 1] + 1, cells[first, 2] + 1
@@ -74,25 +76,27 @@ def _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_star
                 lo = np.searchsorted(sorted_keys, base - 1)
                 hi = np.searchsorted(sorted_keys, base + 1, side="right")
             for k_i in range(cell_start[c], cell_start[c + 1]):
-                i = order[k_i]
-                for k in range(lo, hi):
-                    j = order[k]
-                    if j <= i:
-                        continue
-                    dx = xs[k, 0] - xs[k_i, 0]
-                    dy = xs[k, 1] - xs[k_i, 1]
-                    dz = xs[k, 2] - xs[k_i, 2]
-                    cut = rs[k_i] + rs[k] + skin
+                x, y, z, r = xs[k_i, 0], xs[k_i, 1], xs[k_i, 2], rs[k_i]
+                for k in range(max(lo, k_i + 1), hi):
+                    dx = xs[k, 0] - x
+                    dy = xs[k, 1] - y
+                    dz = xs[k, 2] - z
+                    cut = r + rs[k] + skin
                     if dx * dx + dy * dy + dz * dz < cut * cut:
                         if write:
-                            pi[slot[i]] = i
-                            pj[slot[i]] = j
-                        slot[i] += 1
+                            i, j = order[k_i], order[k]
+                            pi[slot[k_i]] = min(i, j)
+                            pj[slot[k_i]] = max(i, j)
+                        slot[k_i] += 1
 
 
-@njit(**PJIT)
+@njit(**JIT)
 def candidate_pairs(positions, radii, active, skin):
-    """Pairs (i < j) of active particles with |x_j - x_i| < R_i + R_j + skin, sorted."""
+    """Pairs (i < j) of active particles with |x_j - x_i| < R_i + R_j + skin, sorted.
+
+    Serial: on one or two threads the parallel version was slower (each parallel
+    region costs more than this search of a 5000-sphere agglomerate, ~2 ms).
+    """
     n = positions.shape[0]
     if n == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
@@ -141,19 +145,33 @@ def candidate_pairs(positions, radii, active, skin):
 
     counts = np.zeros(n, dtype=np.int64)
     dummy = np.zeros(0, dtype=np.int64)
-    for c in prange(n_cells):
+    for c in range(n_cells):
         _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, counts,
                    dummy, dummy, False)
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    for i in range(n):
-        offsets[i + 1] = offsets[i] + counts[i]
-    pi = np.empty(offsets[n], dtype=np.int64)
-    pj = np.empty(offsets[n], dtype=np.int64)
-    fill = offsets[:n].copy()
-    for c in prange(n_cells):
+    fill = np.zeros(n, dtype=np.int64)
+    for k in range(1, n):
+        fill[k] = fill[k - 1] + counts[k - 1]
+    n_pairs = fill[n - 1] + counts[n - 1]
+    found_i = np.empty(n_pairs, dtype=np.int64)
+    found_j = np.empty(n_pairs, dtype=np.int64)
+    for c in range(n_cells):
         _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, fill,
-                   pi, pj, True)
-    for i in prange(n):
+                   found_i, found_j, True)
+    # counting sort by i, then each i's few partners by j: the list sorted by (i, j)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    for p in range(n_pairs):
+        offsets[found_i[p] + 1] += 1
+    for i in range(n):
+        offsets[i + 1] += offsets[i]
+    pi = np.empty(n_pairs, dtype=np.int64)
+    pj = np.empty(n_pairs, dtype=np.int64)
+    slot = offsets[:n].copy()
+    for p in range(n_pairs):
+        i = found_i[p]
+        pi[slot[i]] = i
+        pj[slot[i]] = found_j[p]
+        slot[i] += 1
+    for i in range(n):
         _insertion_sort(pj, offsets[i], offsets[i + 1])
     return pi, pj
 

@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 from numba import njit
 
-from ..._jit import JIT
+from ..._jit import INLINE, JIT
 from ...config import check_known_keys
 from ...errors import InputError
 from ...state.contacts import BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING
@@ -158,7 +158,7 @@ def contact_constants(surface_energy, radius_i, radius_j, reduced_radius, effect
     return p_c, a0, (-alpha_f if flags.bond_break == 0 else max_tension), max_tension
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def apply_contact(
     hf, hi, row, overlap, nx, ny, nz, vcx, vcy, vcz,
     reduced_radius, reduced_mass, p_c, a0, break_overlap, max_tension_overlap, dt, params, flags,
