@@ -1,61 +1,90 @@
 """Where an impact's time goes: neighbour search, pair forces, integration, measurements, output.
 
-    python benchmarks/profile_impact.py AGGLOMERATE.h5 --velocity 1 [--steps 5000]
+    python benchmarks/profile_impact.py AGGLOMERATE.h5 --velocity 1 [--steps 20000] [--threads 1]
 
-Runs the first `--steps` steps of `agglodem.impact` on one thread with the step loop
-driven from Python, kernel by kernel, so that each kernel can be timed (the kernels
-are the production ones; only the loop around them moves to Python, which adds a
-little call overhead to every share). Measurements (the SPEC 9 sample and the
-tracker) and output (snapshots, checkpoints) are timed around the run's own methods.
+Runs the first `--steps` steps of `agglodem.impact` as in production, timing the
+engine (`Simulation._advance`, the compiled step loop), the measurements (the SPEC 9
+sample and the tracker) and the output (snapshots, checkpoints) around the run's own
+methods. The engine's time is then split by kernel: in the state the run reached,
+each kernel is timed in a compiled loop (no Python call overhead) and charged with
+the number of calls the run made (one per step; one per list rebuild for the
+neighbour search); the engine's measured time is split in proportion (timed alone,
+kernels run with warm caches, so their sum differs from the engine's time; the ratio
+is printed).
 """
 
 import argparse
+import tempfile
 import time
 from collections import defaultdict
 
 import numba
 import numpy as np
+from numba import njit
 
 import agglodem
 from agglodem.integrate import stepper
 from agglodem.setups.impact import ImpactRun, ImpactSettings
 
 
-def profiled_advance(sim, timers):
-    """A replacement for Simulation._advance that times each kernel."""
+@njit
+def _repeat_kick_drift(n, x, v, w, a, aa, active, ref, dt, half_skin):
+    for _ in range(n):
+        stepper.kick_drift(x, v, w, a, aa, active, ref, dt, half_skin)
 
-    def advance(n_steps):
-        params, consts = sim._pair_params(), sim._constants()
-        for _ in range(n_steps):
-            t0 = time.perf_counter()
-            stale = stepper.kick_drift(sim.positions, sim.velocities, sim.angular_velocities, sim.acc, sim.ang_acc,
-                                       sim.active, sim._ref_positions, sim.dt, 0.5 * sim.skin)
-            stepper.leave_domain(sim.positions, sim.velocities, sim.active, sim._domain(), sim.step + 1,
-                                 sim.exit_step, sim.exit_velocity)
-            t1 = time.perf_counter()
-            timers["integration"] += t1 - t0
-            if stale:
-                sim._rebuild()
-                t2 = time.perf_counter()
-                timers["neighbour search"] += t2 - t1
-                t1 = t2
-            n_pairs = sim.pair_i.shape[0]
-            pair_force, torque_i, torque_j = np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3))
-            stepper.pair_forces(sim.positions, sim.velocities, sim.angular_velocities, sim.radii, sim.masses,
-                                sim.active, sim.pair_i, sim.pair_j, sim.pair_hf, sim.pair_hi, pair_force, torque_i,
-                                torque_j, sim.dt, params, sim._flags, consts)
-            t2 = time.perf_counter()
-            timers["pair forces"] += t2 - t1
-            stepper.gather_kick(sim.positions, sim.velocities, sim.angular_velocities, sim.acc, sim.ang_acc,
-                                sim.radii, sim.masses, sim.inertias, sim.active, sim._csr_start, sim._csr_entries,
-                                pair_force, torque_i, torque_j, sim.wall_hf, sim.wall_hi,
-                                sim.wall_force_per_particle, sim.dt, sim._wall_params, sim._flags, sim.wall,
-                                sim._body(), consts, True)
-            timers["integration (wall, body forces, kick)"] += time.perf_counter() - t2
-            sim.step += 1
-        sim.time = sim.step * sim.dt
 
-    return advance
+@njit
+def _repeat_pair_forces(n, x, v, w, r, m, active, pi, pj, hf, hi, pf, ti, tj, dt, params, flags, consts):
+    for _ in range(n):
+        stepper.pair_forces(x, v, w, r, m, active, pi, pj, hf, hi, pf, ti, tj, dt, params, flags, consts)
+
+
+@njit
+def _repeat_gather_kick(n, x, v, w, a, aa, r, m, inertia, active, start, entries, pf, ti, tj, whf, whi, wf, dt,
+                        wall_params, flags, wall_on, body, consts):
+    for _ in range(n):
+        stepper.gather_kick(x, v, w, a, aa, r, m, inertia, active, start, entries, pf, ti, tj, whf, whi, wf, dt,
+                            wall_params, flags, wall_on, body, consts, True)
+
+
+@njit
+def _repeat_rebuild(n, x, r, active, ref, skin, pi, pj, hf, hi):
+    for _ in range(n):
+        stepper.rebuild(x, r, active, ref, skin, pi, pj, hf, hi)
+
+
+def kernel_seconds(sim, repeats):
+    """Seconds per call of each kernel, in the simulation's current state (state is copied)."""
+    x, v, w = sim.positions.copy(), sim.velocities.copy(), sim.angular_velocities.copy()
+    a, aa, ref = sim.acc.copy(), sim.ang_acc.copy(), sim._ref_positions.copy()
+    hf, hi, whf, whi = sim.pair_hf.copy(), sim.pair_hi.copy(), sim.wall_hf.copy(), sim.wall_hi.copy()
+    n_pairs = sim.pair_i.shape[0]
+    pf, ti, tj = np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3))
+    wf = np.zeros_like(x)
+    params, consts = sim._pair_params(), sim._constants()
+    # dt = 0 keeps the kicks from moving the copied state far from the run's state
+    calls = {
+        "integration (first kick, drift)": lambda n: _repeat_kick_drift(
+            n, x, v, w, a, aa, sim.active, ref, 0.0, 0.5 * sim.skin),
+        "pair forces": lambda n: _repeat_pair_forces(
+            n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, pf, ti, tj, sim.dt,
+            params, sim._flags, consts),
+        "integration (gather, wall, second kick)": lambda n: _repeat_gather_kick(
+            n, x, v, w, a, aa, sim.radii, sim.masses, sim.inertias, sim.active, sim._csr_start,
+            sim._csr_entries, pf, ti, tj, whf, whi, wf, 0.0, sim._wall_params, sim._flags, sim.wall,
+            sim._body(), consts),
+        "neighbour search (per rebuild)": lambda n: _repeat_rebuild(
+            n, x, sim.radii, sim.active, ref, sim.skin, sim.pair_i, sim.pair_j, sim.pair_hf.copy(),
+            sim.pair_hi.copy()),
+    }
+    out = {}
+    for name, call in calls.items():
+        n = max(1, repeats // 20) if name.startswith("neighbour") else repeats
+        call(1)  # compile
+        start = time.perf_counter()
+        call(n)
+        out[name] = (time.perf_counter() - start) / n
+    return out
 
 
 def timed(method, timers, name):
@@ -73,34 +102,50 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("agglomerate")
     parser.add_argument("--velocity", type=float, default=1.0)
-    parser.add_argument("--steps", type=int, default=5000)
-    parser.add_argument("--checkpoint-interval", type=float, default=10.0, help="wall seconds between checkpoints")
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--checkpoint-interval", type=float, default=120.0, help="wall seconds between checkpoints")
     args = parser.parse_args()
-    numba.set_num_threads(1)
+    numba.set_num_threads(args.threads)
     agg = agglodem.load_agglomerate(args.agglomerate)
-    warm = ImpactRun(agg, ImpactSettings(velocity=args.velocity, end_time=1e-6, threads=1))
-    warm.run()  # compile everything first
+    ImpactRun(agg, ImpactSettings(velocity=args.velocity, threads=args.threads)).sim.run_steps(10)  # compile
     timers = defaultdict(float)
-    settings = ImpactSettings(velocity=args.velocity, threads=1, checkpoint_interval=args.checkpoint_interval)
-    import tempfile
-
+    settings = ImpactSettings(velocity=args.velocity, threads=args.threads,
+                              checkpoint_interval=args.checkpoint_interval)
     run = ImpactRun(agg, settings, tempfile.mkdtemp(prefix="agglodem-profile-"))
     run.prepare_output()
     run.total_steps = args.steps
-    run.sim._advance = profiled_advance(run.sim, timers)
-    run._sample = timed(run._sample, timers, "measurements")
+    sim = run.sim
+    builds = sim.n_rebuilds
+    sim._advance = timed(sim._advance, timers, "engine")
+    run._sample = timed(run._sample, timers, "measurements (samples, tracker)")
     run._snapshot = timed(run._snapshot, timers, "output (snapshots)")
     run.write_checkpoint = timed(run.write_checkpoint, timers, "output (checkpoints)")
     start = time.perf_counter()
     run.run()
     total = time.perf_counter() - start
-    print(f"{args.steps} steps of {agg.n_particles} primaries at V = {args.velocity} m/s, gamma = "
-          f"{agg.surface_energy:g} J/m^2: {total:.2f} s ({agg.n_particles * args.steps / total:.3e} particle-steps/s)")
-    print(f"(a checkpoint every {args.checkpoint_interval:g} s of wall time; `agglodem impact` defaults to 120 s)")
-    for name, seconds in sorted(timers.items(), key=lambda kv: -kv[1]):
-        print(f"  {name:40s} {seconds:8.3f} s  {100 * seconds / total:5.1f} %")
-    other = total - sum(timers.values())
-    print(f"  {'other (Python loop, finish)':40s} {other:8.3f} s  {100 * other / total:5.1f} %")
+    steps, rebuilds = sim.step, sim.n_rebuilds - builds
+    per_call = kernel_seconds(sim, repeats=200)
+    engine = timers.pop("engine")
+    isolated = {name: seconds * (rebuilds if name.startswith("neighbour") else steps)
+                for name, seconds in per_call.items()}
+    # kernels timed alone run with warm caches and other timing noise: split the engine's
+    # measured time in proportion to them rather than trusting their sum
+    scale = engine / sum(isolated.values())
+    shares = {name: seconds * scale for name, seconds in isolated.items()}
+    shares.update(timers)
+    shares["other (Python, finish)"] = max(total - engine - sum(timers.values()), 0.0)
+    print(f"{steps} steps of {agg.n_particles} primaries at V = {args.velocity} m/s, gamma = "
+          f"{agg.surface_energy:g} J/m^2, dt = {sim.dt:.3g} s, {args.threads} thread(s): {total:.2f} s "
+          f"({agg.n_particles * steps / total:.3e} particle-steps/s); {rebuilds} list rebuilds, "
+          f"{sim.pair_i.shape[0]} listed pairs at the end")
+    print(f"(a checkpoint every {args.checkpoint_interval:g} s of wall time, as `agglodem impact`; "
+          f"a sample every {settings.sample_interval:g} s of simulated time)")
+    for name, seconds in sorted(shares.items(), key=lambda kv: -kv[1]):
+        print(f"  {name:42s} {seconds:8.3f} s  {100 * seconds / total:5.1f} %")
+    print(f"  (engine {engine:.3f} s, split by kernel costs timed alone; their sum was {1 / scale:.2f} x the engine)")
+    for name, seconds in per_call.items():
+        print(f"  per call, alone: {name:42s} {seconds * 1e6:9.1f} us")
 
 
 if __name__ == "__main__":

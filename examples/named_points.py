@@ -6,8 +6,9 @@ DIR holds the family made by
     agglodem build --particles 5000 --surface-energy 1e-7 4e-5 0.02 1 --seed 0 --output DIR
 (one file per gamma, named gamma_<gamma>.h5). Each point is one `agglodem.impact`
 run folder; finished points are reused (resume), so the script can be stopped and rerun.
-Writes docs/named_points.md with regime, fragments, broken-off fraction, COR, damage
-ratio and wall time beside what the paper reports.
+Writes the table of docs/named_points.md (regime, fragments, broken-off fraction, COR,
+damage ratio and wall time beside what the paper reports); the doc's hand-written
+"## Findings" section is kept.
 """
 
 import argparse
@@ -27,6 +28,10 @@ POINTS = [
     (4e-5, 0.2, "pancaking (Fig 12)"),
     (1e-7, 5.0, "shattering (Fig 1)"),
 ]
+
+
+#: The heading of the hand-written part of the doc, kept when the table is remade.
+FINDINGS = "## Findings"
 
 
 def family_file(folder, gamma):
@@ -62,7 +67,8 @@ def main():
         "",
         "5000 primaries, one packing per family (`agglodem build --particles 5000 --surface-energy 1e-7 4e-5 "
         "0.02 1 --seed 0`), default impact settings (Table 2 time steps, end 200 us after first contact or "
-        "the early stop). Made by `python examples/named_points.py`.",
+        "the early stop). Made by `python examples/named_points.py`; wall time is that of each run as it "
+        f"ran ({args.threads or 'default'} numba thread(s) per point).",
         "",
         "| γ (J/m²) | V (m/s) | regime | fragments | broken-off fraction | COR | damage ratio | bond breaks | "
         "simulated (µs) | wall time (s) | paper |",
@@ -74,7 +80,10 @@ def main():
             f"| {gamma:g} | {velocity:g} | {s['regime']} | {s['n_fragments']} | {s['broken_off_fraction']:.3f} | "
             f"{cor} | {s['damage_ratio']:.3f} | {s['bond_break_events']} | {s['simulated_time_s'] * 1e6:.1f} | "
             f"{s['wall_time_s']:.0f} | {paper} |")
-    Path(args.doc).write_text("\n".join(lines) + "\n")
+    doc = Path(args.doc)
+    # hand-written findings below the table are kept when the table is remade
+    kept = doc.read_text().partition(FINDINGS)[2] if doc.exists() else ""
+    doc.write_text("\n".join(lines) + "\n" + (f"\n{FINDINGS}{kept}" if kept else ""))
     print(json.dumps([r[3] for r in rows], indent=1))
 
 

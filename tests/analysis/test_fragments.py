@@ -37,6 +37,25 @@ def test_labels_do_not_depend_on_bond_order_orientation_or_duplicates():
     np.testing.assert_array_equal(shuffled, reference)
 
 
+def test_labels_match_scipy_connected_components_on_random_graphs():
+    # an independent component finder: same partition, and canonical order by (size desc, min member)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rng = np.random.default_rng(7)
+    for n, n_bonds in ((1, 0), (50, 30), (500, 420), (3000, 2900)):
+        bond_i, bond_j = rng.integers(0, n, n_bonds), rng.integers(0, n, n_bonds)
+        labels = fragment_labels(n, bond_i, bond_j)
+        count, raw = connected_components(coo_matrix((np.ones(n_bonds), (bond_i, bond_j)), shape=(n, n)),
+                                          directed=False)
+        assert labels.max() + 1 == count
+        pairs = set(zip(raw, labels))
+        assert len(pairs) == count  # a one-to-one map between the two labellings
+        sizes = np.bincount(labels)
+        first = np.array([np.flatnonzero(labels == k)[0] for k in range(count)])
+        assert all((sizes[k], -first[k]) > (sizes[k + 1], -first[k + 1]) for k in range(count - 1))
+
+
 def test_bond_index_outside_the_particles_is_refused():
     with pytest.raises(InputError, match=r"\[0, 3\)"):
         fragment_labels(3, [0], [3])

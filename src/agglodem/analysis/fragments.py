@@ -6,16 +6,17 @@ size 1 and the largest fragment is the parent (SPEC 9). Labels are canonical: 0 
 the largest fragment, then sizes decrease, and fragments of equal size are ordered by
 their smallest member index, so the same partition always gets the same labels.
 
-Everything here reads state arrays and is vectorised (no loop over particles).
+Everything here reads state arrays: vectorised numpy, and a compiled union-find for the
+components (scipy's graph routines cost most of a sample at 5000 particles).
 """
 
 from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+from numba import njit
 
+from agglodem._jit import JIT
 from agglodem.errors import InputError
 
 GRAVITY = 9.81
@@ -30,17 +31,43 @@ def fragment_labels(n_particles, bond_i, bond_j):
     ties broken by the smallest member index.
     """
     bond_i, bond_j = _bond_arrays(n_particles, bond_i, bond_j)
-    graph = coo_matrix(
-        (np.ones(bond_i.size, dtype=np.int8), (bond_i, bond_j)),
-        shape=(n_particles, n_particles),
-    )
-    n_fragments, raw = connected_components(graph, directed=False)
+    n_fragments, raw = _components_by_first_member(n_particles, bond_i, bond_j)
     sizes = np.bincount(raw, minlength=n_fragments)
-    _, first_member = np.unique(raw, return_index=True)
-    order = np.lexsort((first_member, -sizes))
+    # raw ids are numbered in order of each fragment's smallest member: a stable sort by
+    # decreasing size leaves equal sizes in that order
+    order = np.argsort(-sizes, kind="stable")
     rank = np.empty(n_fragments, dtype=np.int64)
     rank[order] = np.arange(n_fragments, dtype=np.int64)
     return rank[raw]
+
+
+@njit(**JIT)
+def _components_by_first_member(n_particles, bond_i, bond_j):
+    """Connected components by union-find: (count, (N,) ids numbered by smallest member)."""
+    parent = np.arange(n_particles)
+    for b in range(bond_i.shape[0]):
+        ri = bond_i[b]
+        while parent[ri] != ri:
+            parent[ri] = parent[parent[ri]]  # path halving
+            ri = parent[ri]
+        rj = bond_j[b]
+        while parent[rj] != rj:
+            parent[rj] = parent[parent[rj]]
+            rj = parent[rj]
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)  # the root is the smallest member
+    ids = np.empty(n_particles, dtype=np.int64)
+    count = 0
+    for k in range(n_particles):  # ascending k: a root is met before its other members
+        root = k
+        while parent[root] != root:
+            root = parent[root]
+        if root == k:
+            ids[k] = count
+            count += 1
+        else:
+            ids[k] = ids[root]
+    return count, ids
 
 
 def fragment_sizes(labels):

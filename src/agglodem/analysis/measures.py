@@ -61,9 +61,21 @@ def damage_ratio(bonds_at_impact, bonds_now):
     if impact_i.size == 0:
         raise InputError("damage_ratio needs at least one bond at impact, got none")
     base = int(max(impact_i.max(), impact_j.max(), now_i.max(initial=0), now_j.max(initial=0))) + 1
-    impact_keys = np.unique(_pair_keys(impact_i, impact_j, base))
-    now_keys = _pair_keys(now_i, now_j, base)
-    return float(np.count_nonzero(~np.isin(impact_keys, now_keys)) / impact_keys.size)
+    impact_keys = _sorted_unique(_pair_keys(impact_i, impact_j, base))
+    now_keys = np.sort(_pair_keys(now_i, now_j, base))
+    # sort and binary search: np.unique / np.isin hash and were most of a sample's cost
+    at = np.searchsorted(now_keys, impact_keys)
+    inside = at < now_keys.size
+    kept = np.count_nonzero(now_keys[at[inside]] == impact_keys[inside])
+    return float((impact_keys.size - kept) / impact_keys.size)
+
+
+def _sorted_unique(keys):
+    """Sorted distinct values of an int array."""
+    keys = np.sort(keys)
+    if keys.size == 0:
+        return keys
+    return keys[np.concatenate(([True], keys[1:] != keys[:-1]))]
 
 
 def delta_parameter(density, radius, youngs_modulus, velocity, surface_energy):

@@ -124,19 +124,22 @@ class ImpactTracker:
         bond_j,
         wall_contact,
         angular_velocities=None,
+        labels=None,
     ):
         """Record one sampled state at time `time_s` [s] (strictly increasing).
 
         positions [m], velocities [m/s], angular_velocities [rad/s]: (N, 3); radii [m],
         masses [kg]: (N,); active: (N,) bool, False once a particle has left the domain;
-        bond_i, bond_j: bonded pairs (stretched bonds included); wall_contact: (N,) bool.
+        bond_i, bond_j: bonded pairs (stretched bonds included); wall_contact: (N,) bool;
+        labels: `fragment_labels` of these bonds when the caller has them (saves recomputing).
         """
         if self._time is not None and not time_s > self._time:
             raise InputError(f"sample times must increase, got {time_s} s after {self._time} s")
         masses = np.asarray(masses, dtype=np.float64)
         active = np.asarray(active, dtype=bool)
         touching = np.asarray(wall_contact, dtype=bool) & active
-        labels = fragment_labels(masses.size, bond_i, bond_j)
+        if labels is None:
+            labels = fragment_labels(masses.size, bond_i, bond_j)
         props = fragment_properties(labels, positions, velocities, radii, masses, touching, self.gravity)
         self._time = time_s
         self._track_partition(labels)

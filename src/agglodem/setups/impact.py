@@ -405,7 +405,7 @@ class ImpactRun:
         self.state.rows.append(row)
         self.state.tracker.update(sim.time, sim.positions, sim.velocities, sim.radii, sim.masses, sim.active,
                                   bonds["i"], bonds["j"], sim.wall_contacts(),
-                                  angular_velocities=sim.angular_velocities)
+                                  angular_velocities=sim.angular_velocities, labels=labels)
 
     def contact_forces(self):
         """Total contact force on each particle [N], (N, 3): m (a - g) (no other body force acts)."""
