@@ -5,7 +5,7 @@ fastmath stays off: the NaN check must fire and float64 results must be
 reproducible bit for bit.
 """
 
-JIT = dict(cache=True, nogil=True, error_model="numpy")
+JIT = dict(cache=True, nogil=True)
 PJIT = dict(cache=True, nogil=True, parallel=True)
 #: Small laws called once per contact per step: inlined at numba IR level, which
 #: removes the call and the reference counting of array arguments in the hot loop.

@@ -63,7 +63,7 @@ def _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_star
     have consecutive keys, so each of the 9 neighbouring columns is one run of
     `order`: read from the dense table, or found by two binary searches per cell
     (not per particle). Counts into slot[k_i], or with `write` stores the pair as
-    (min, max) particle index at slot[k_i] and advances it; no two threads share a slot.
+    (min, max) particle index at slot[k_i] and advances it.
     """
     first = order[cell_start[c]]
     cx, cy, cz = cells[first, 0] + 1, cells[first, 1] + 1, cells[first, 2] + 1
