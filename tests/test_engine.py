@@ -151,8 +151,8 @@ def test_results_do_not_depend_on_the_verlet_skin():
 
 
 def test_a_cluster_flying_as_a_whole_needs_no_list_rebuild():
-    # the rebuild test is on displacements relative to a common vector: 2 m/s for 3 us
-    # moves every sphere 24 skins, but no pair closes
+    # the rebuild test is on displacements relative to a common vector: ~2 m/s for 3 us
+    # moves every sphere about 12 skins (0.2 R), but no pair closes
     x, r, _ = _loose_cluster(spacing=5.3e-6)  # no contacts: no relative motion
     v = np.tile([1.2, -0.4, 1.5], (len(r), 1))
     sim = Simulation(x, r, v, Material(surface_energy=0.0), wall=False, gravity=False, dt=1e-9)
