@@ -16,6 +16,7 @@ from agglodem import verification as ver
 from agglodem.physics import materials
 from agglodem.physics.contact import damping, normal, tangential
 from agglodem.physics.contact.model import ContactOptions
+from agglodem.physics.cube_root import cube_root
 
 # For every row of every case, the loosest error SPEC 12 (or SPEC 3-5) allows it, matched by a
 # fragment of the row's name. A case may use a tighter tolerance; none may use a looser one.
@@ -213,7 +214,9 @@ def _with_units(law, memo=None):
     glob.update(f.__globals__)
     glob["math"] = _PintMath
     for name, value in list(glob.items()):
-        if isinstance(value, numba.core.dispatcher.Dispatcher):
+        if value is cube_root:
+            glob[name] = np.cbrt  # pint knows np.cbrt; cube_root works on float bits (tests/test_cube_root.py)
+        elif isinstance(value, numba.core.dispatcher.Dispatcher):
             glob[name] = _with_units(value, memo)
     return fn
 

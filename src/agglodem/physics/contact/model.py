@@ -27,7 +27,7 @@ from .normal import (
     pull_off_force,
     zero_load_radius,
 )
-from .tangential import tangential_update
+from .tangential import tangential_advance, tangential_prepare
 
 #: t = sqrt(a/a0) when a bond forms at alpha = 0: (2/3)^(1/3).
 BOND_FORMATION_ROOT = (2.0 / 3.0) ** (1.0 / 3.0)
@@ -159,43 +159,52 @@ def contact_constants(surface_energy, radius_i, radius_j, reduced_radius, effect
 
 
 @njit(**INLINE)
-def apply_contact(
-    hf, hi, row, overlap, nx, ny, nz, vcx, vcy, vcz,
-    reduced_radius, reduced_mass, p_c, a0, break_overlap, max_tension_overlap, dt, params, flags,
-):
-    """Evaluate one contact and update its history row in place (SPEC 3-5).
+def begin_contact(hf, hi, row, overlap, p_c, break_overlap):
+    """Bond bookkeeping of a contact at overlap alpha [m] (SPEC 3).
 
-    Geometry in: overlap alpha [m], unit normal n (from i to the other body),
-    relative contact velocity v_c of i [m/s] at the half step, R* [m], m* [kg],
-    and the constants of `contact_constants`; dt [s] (0: no slip increment).
-    Returns (fx, fy, fz, tx, ty, tz, normal_force): the force on i [N], the whole
-    tangential force on i incl. damping (tx, ty, tz) [N] for the torques, and the
-    elastic normal force P [N]. All zero if there is no contact.
+    Breaks a bond stretched past `break_overlap` (history reset, one more break
+    counted) and forms one at alpha >= 0 (alpha > 0 without adhesion).
+    Returns (in contact, formed at this step).
     """
-    e_star = params.effective_modulus
-    bonded = hi[row, BONDED] != 0
-    if bonded:
+    if hi[row, BONDED] != 0:
         broken = overlap < break_overlap if p_c > 0.0 else overlap <= 0.0
         if broken:
             reset_history(hf, hi, row)
             if p_c > 0.0:
                 hi[row, BREAKS] += 1
-            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    else:
-        forms = overlap >= 0.0 if p_c > 0.0 else overlap > 0.0
-        if not forms:
-            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-        hi[row, BONDED] = 1
-        hi[row, PEELED] = 1 if p_c == 0.0 else 0  # non-adhesive contacts start post-peeling
-        hi[row, BRANCH] = LOAD
-        for c in range(hf.shape[1]):
-            hf[row, c] = 0.0
-        hf[row, JKR_ROOT] = BOND_FORMATION_ROOT
+            return False, False
+        return True, False
+    forms = overlap >= 0.0 if p_c > 0.0 else overlap > 0.0
+    if not forms:
+        return False, False
+    hi[row, BONDED] = 1
+    hi[row, PEELED] = 1 if p_c == 0.0 else 0  # non-adhesive contacts start post-peeling
+    hi[row, BRANCH] = LOAD
+    for c in range(hf.shape[1]):
+        hf[row, c] = 0.0
+    hf[row, JKR_ROOT] = BOND_FORMATION_ROOT
+    return True, True
 
-    # normal force and stiffness (SPEC 3)
+
+@njit(**INLINE)
+def invert_jkr(hf, row, overlap, reduced_radius, a0):
+    """t = sqrt(a/a0) of an adhesive contact at overlap alpha, into its history row (SPEC 3)."""
+    hf[row, JKR_ROOT] = jkr_root_warm(overlap * reduced_radius / (a0 * a0), hf[row, JKR_ROOT])
+
+
+@njit(**INLINE)
+def contact_prepare(hf, hi, row, formed, overlap, nx, ny, nz, vcx, vcy, vcz,
+                    reduced_radius, reduced_mass, p_c, a0, max_tension_overlap, params, flags):
+    """Normal force, normal dashpot and `tangential_prepare` of a contact in contact (SPEC 3-5).
+
+    Needs `invert_jkr` first (adhesive contacts). Returns (P [N], normal dashpot
+    force [N], tangential velocity v_t [m/s] (3), the rotated F_t [N] (3) and u (3),
+    the peeling radicand [N^2], the tangential contact radius [m]) for
+    `contact_finish`.
+    """
+    e_star = params.effective_modulus
     if p_c > 0.0:
-        t = jkr_root_warm(overlap * reduced_radius / (a0 * a0), hf[row, JKR_ROOT])
-        hf[row, JKR_ROOT] = t
+        t = hf[row, JKR_ROOT]
         a = a0 * t * t
         p = jkr_force_from_root(t, p_c)
         x = t * t * t
@@ -204,23 +213,34 @@ def apply_contact(
         a = hertz_contact_radius(overlap, reduced_radius)
         p = hertz_normal_force(overlap, reduced_radius, e_star)
         k_n = 2.0 * e_star * a
-    if not bonded:
+    if formed:
         hf[row, P_PREV] = p  # Delta P = 0 at formation
     k_damp = k_n if flags.normal_damping_stiffness == 0 else 2.0 * e_star * a
 
-    # relative velocity split, slip over the step (SPEC 1)
+    # relative velocity split (SPEC 1)
     vn = vcx * nx + vcy * ny + vcz * nz
     vtx, vty, vtz = vcx - vn * nx, vcy - vn * ny, vcz - vn * nz
     f_dn = normal_damping_force(params.damping, reduced_mass, k_damp, vn)
-
     outer = overlap >= max_tension_overlap
-    (ftx, fty, ftz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t) = tangential_update(
+    fx, fy, fz, ux, uy, uz, radicand, a_t = tangential_prepare(
         hf[row, FT_X], hf[row, FT_Y], hf[row, FT_Z], hf[row, U_X], hf[row, U_Y], hf[row, U_Z],
-        hf[row, T_STAR], hf[row, T_2STAR], hi[row, BRANCH], hi[row, PEELED] != 0,
-        vtx * dt, vty * dt, vtz * dt, nx, ny, nz,
-        p, hf[row, P_PREV], p_c, reduced_radius, e_star, params.effective_shear_modulus,
-        params.friction, outer, flags.slide_during_peeling, flags.continuous_sliding_limit,
-    )
+        hi[row, PEELED] != 0, nx, ny, nz, p, p_c, reduced_radius, e_star, params.effective_shear_modulus, outer)
+    return p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t
+
+
+@njit(**INLINE)
+def contact_finish(hf, hi, row, nx, ny, nz, p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t,
+                   reduced_mass, p_c, dt, params, flags):
+    """The tangential step and damping from `contact_prepare`'s output; updates the history row.
+
+    Returns (fx, fy, fz, tx, ty, tz, normal_force) as `apply_contact`.
+    """
+    # slip over the step: v_t dt (SPEC 1)
+    (ftx, fty, ftz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t) = tangential_advance(
+        fx, fy, fz, ux, uy, uz, radicand, a_t, hf[row, T_STAR], hf[row, T_2STAR], hi[row, BRANCH],
+        hi[row, PEELED] != 0, vtx * dt, vty * dt, vtz * dt, p, hf[row, P_PREV], p_c,
+        params.effective_modulus, params.effective_shear_modulus, params.friction,
+        flags.slide_during_peeling, flags.continuous_sliding_limit)
     hf[row, FT_X], hf[row, FT_Y], hf[row, FT_Z] = ftx, fty, ftz
     hf[row, U_X], hf[row, U_Y], hf[row, U_Z] = ux, uy, uz
     hf[row, T_STAR], hf[row, T_2STAR] = t_star, t_2star
@@ -238,6 +258,35 @@ def apply_contact(
 
     fn = p + f_dn
     return (-fn * nx + ftx, -fn * ny + fty, -fn * nz + ftz, ftx, fty, ftz, p)
+
+
+@njit(**INLINE)
+def apply_contact(
+    hf, hi, row, overlap, nx, ny, nz, vcx, vcy, vcz,
+    reduced_radius, reduced_mass, p_c, a0, break_overlap, max_tension_overlap, dt, params, flags,
+):
+    """Evaluate one contact and update its history row in place (SPEC 3-5).
+
+    Geometry in: overlap alpha [m], unit normal n (from i to the other body),
+    relative contact velocity v_c of i [m/s] at the half step, R* [m], m* [kg],
+    and the constants of `contact_constants`; dt [s] (0: no slip increment).
+    Returns (fx, fy, fz, tx, ty, tz, normal_force): the force on i [N], the whole
+    tangential force on i incl. damping (tx, ty, tz) [N] for the torques, and the
+    elastic normal force P [N]. All zero if there is no contact.
+
+    The pair loop calls the four stages itself, each for a block of contacts
+    (integrate/stepper.py); the wall contact calls this.
+    """
+    in_contact, formed = begin_contact(hf, hi, row, overlap, p_c, break_overlap)
+    if not in_contact:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if p_c > 0.0:
+        invert_jkr(hf, row, overlap, reduced_radius, a0)
+    (p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t) = contact_prepare(
+        hf, hi, row, formed, overlap, nx, ny, nz, vcx, vcy, vcz, reduced_radius, reduced_mass, p_c, a0,
+        max_tension_overlap, params, flags)
+    return contact_finish(hf, hi, row, nx, ny, nz, p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t,
+                          reduced_mass, p_c, dt, params, flags)
 
 
 @njit(**JIT)

@@ -8,17 +8,17 @@ P is always the elastic normal force (never damping); P_e = P + 2 P_c.
 
 import math
 
-import numpy as np
 from numba import njit
 
-from ..._jit import JIT
+from ..._jit import INLINE
 from ...state.contacts import LOAD, RELOAD, UNLOAD
+from ..cube_root import cube_root
 
 #: Eq. 8 holds for P >= -0.3 P_c, Eq. 7 below (paper; SPEC 4 item 3).
 SLIDING_CRITERION_SWITCH = -0.3
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def rotate_onto_plane(vx, vy, vz, nx, ny, nz):
     """Project v onto the plane normal to the unit vector n, keeping |v| (SPEC 4)."""
     vn = vx * nx + vy * ny + vz * nz
@@ -32,7 +32,7 @@ def rotate_onto_plane(vx, vy, vz, nx, ny, nz):
     return px * scale, py * scale, pz * scale
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def peeling_radicand(normal_force, pull_off, tangential_force_sq, effective_modulus, effective_shear_modulus):
     """4 P P_c + 4 P_c^2 - |F_t|^2 E*/(4 G*) [N^2], Eq. 5; peeling ends when <= 0."""
     return (
@@ -41,7 +41,7 @@ def peeling_radicand(normal_force, pull_off, tangential_force_sq, effective_modu
     )
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def peeling_contact_radius(normal_force, pull_off, radicand, reduced_radius, effective_modulus, outer_branch):
     """Contact radius during peeling, Eq. 5 [m].
 
@@ -50,17 +50,17 @@ def peeling_contact_radius(normal_force, pull_off, radicand, reduced_radius, eff
     """
     root = math.sqrt(radicand)
     bracket = normal_force + 2.0 * pull_off + (root if outer_branch else -root)
-    return np.cbrt(0.75 * reduced_radius * max(bracket, 0.0) / effective_modulus)
+    return cube_root(0.75 * reduced_radius * max(bracket, 0.0) / effective_modulus)
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def critical_tangential_force(normal_force, pull_off, effective_shear_modulus, effective_modulus):
     """T_c = 4 sqrt((P P_c + P_c^2) G*/E*) [N] (Table 1), the end of peeling."""
     value = (normal_force * pull_off + pull_off * pull_off) * effective_shear_modulus / effective_modulus
     return 4.0 * math.sqrt(max(value, 0.0))
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def sliding_limit_eq7(normal_force, pull_off, friction):
     """Eq. 7 [N]: mu (P + 2P_c + 2 sqrt(P P_c + P_c^2)) * [(3P + 4P_c + 4s)/(3P + 6P_c + 6s)]^(3/2)."""
     p, pc = normal_force, pull_off
@@ -69,7 +69,7 @@ def sliding_limit_eq7(normal_force, pull_off, friction):
     return friction * (p + 2.0 * pc + 2.0 * s) * ratio**1.5
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def sliding_limit(normal_force, pull_off, friction, continuous):
     """Sliding limit T_s [N] (SPEC 4 item 3).
 
@@ -86,7 +86,7 @@ def sliding_limit(normal_force, pull_off, friction, continuous):
     return sliding_limit_eq7(normal_force, pull_off, friction)
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def mindlin_theta(branch, tau, t_star, t_2star, mu_dp, mu_pe):
     """theta = cbrt(clip(theta^3, 0, 1)) of the current branch (SPEC 4 item 2)."""
     if mu_pe <= 0.0:
@@ -97,41 +97,54 @@ def mindlin_theta(branch, tau, t_star, t_2star, mu_dp, mu_pe):
         theta3 = 1.0 - (t_star - tau + 2.0 * mu_dp) / (2.0 * mu_pe)
     else:
         theta3 = 1.0 - (tau - t_2star + 2.0 * mu_dp) / (2.0 * mu_pe)
-    return np.cbrt(min(max(theta3, 0.0), 1.0))
+    return cube_root(min(max(theta3, 0.0), 1.0))
 
 
-@njit(**JIT)
-def tangential_update(
-    fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled,
-    dx, dy, dz, nx, ny, nz,
-    normal_force, previous_normal_force, pull_off,
-    reduced_radius, effective_modulus, effective_shear_modulus, friction,
-    outer_branch, slide_during_peeling, continuous_limit,
-):
-    """One step of the tangential state machine of SPEC 4.
+@njit(**INLINE)
+def tangential_prepare(fx, fy, fz, ux, uy, uz, peeled, nx, ny, nz, normal_force, pull_off,
+                       reduced_radius, effective_modulus, effective_shear_modulus, outer_branch):
+    """The part of a step that needs only the last state and this step's P and n.
 
-    Inputs: spring force F_t (fx, fy, fz) [N] and unit tangent u of the last step,
-    reversal values T*, T** [N], branch, peeled flag; the slip of i over the step
-    Delta delta (dx, dy, dz) [m] (already in the tangent plane); the unit normal n;
-    the elastic normal force P at the end of the step and at the previous step [N];
-    P_c [N]; R* [m]; E*, G* [Pa]; mu; `outer_branch` (alpha >= -0.48075 alpha_F).
+    Rotates F_t (and u after peeling) onto the new tangent plane; before peeling,
+    the radicand of Eq. 5 and, while it is positive, the peeling contact radius;
+    otherwise the Mindlin radius of Eq. 6 (where P_e > 0). Split from
+    `tangential_advance` so that the force loop can run this for a block of
+    contacts first: its square and cube roots then overlap across contacts.
 
-    Returns (fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t)
-    with k_t = 8 G* a theta [N/m], the spring stiffness used for damping (SPEC 5).
+    Returns (fx, fy, fz, ux, uy, uz, radicand [N^2], a [m]); radicand 0 after
+    peeling, a 0 where no radius is needed.
     """
     fx, fy, fz = rotate_onto_plane(fx, fy, fz, nx, ny, nz)
     if peeled:  # u is used only after peeling
         ux, uy, uz = rotate_onto_plane(ux, uy, uz, nx, ny, nz)
+    p = normal_force
+    radicand = 0.0
+    if not peeled:
+        radicand = peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
+                                    effective_shear_modulus)
+        if radicand > 0.0:
+            a = peeling_contact_radius(p, pull_off, radicand, reduced_radius, effective_modulus, outer_branch)
+            return fx, fy, fz, ux, uy, uz, radicand, a
+    # after peeling, or peeling completes before this step's increment (radicand <= 0)
+    p_e = p + 2.0 * pull_off
+    a = cube_root(0.75 * reduced_radius * p_e / effective_modulus) if p_e > 0.0 else 0.0  # Eq. 6
+    return fx, fy, fz, ux, uy, uz, radicand, a
+
+
+@njit(**INLINE)
+def tangential_advance(
+    fx, fy, fz, ux, uy, uz, radicand, a, t_star, t_2star, branch, peeled,
+    dx, dy, dz, normal_force, previous_normal_force, pull_off,
+    effective_modulus, effective_shear_modulus, friction, slide_during_peeling, continuous_limit,
+):
+    """The rest of the step, from the output of `tangential_prepare` (see `tangential_update`)."""
     p = normal_force
     k_t = 0.0
     apply_limit = True
     mindlin = peeled
 
     if not peeled:
-        radicand = peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
-                                    effective_shear_modulus)
         if radicand > 0.0:
-            a = peeling_contact_radius(p, pull_off, radicand, reduced_radius, effective_modulus, outer_branch)
             k_t = 8.0 * effective_shear_modulus * a  # Eq. 4, theta = 1 while peeling
             fx -= k_t * dx
             fy -= k_t * dy
@@ -154,7 +167,6 @@ def tangential_update(
         p_e = p + 2.0 * pull_off
         if p_e <= 0.0:
             return 0.0, 0.0, 0.0, ux, uy, uz, t_star, t_2star, LOAD, peeled, False, 0.0
-        a = np.cbrt(0.75 * reduced_radius * p_e / effective_modulus)  # Eq. 6
         if branch == LOAD:
             fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
             if fmag > 0.0:
@@ -205,3 +217,31 @@ def tangential_update(
             sliding = True
             branch = LOAD
     return fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t
+
+
+@njit(**INLINE)
+def tangential_update(
+    fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled,
+    dx, dy, dz, nx, ny, nz,
+    normal_force, previous_normal_force, pull_off,
+    reduced_radius, effective_modulus, effective_shear_modulus, friction,
+    outer_branch, slide_during_peeling, continuous_limit,
+):
+    """One step of the tangential state machine of SPEC 4.
+
+    Inputs: spring force F_t (fx, fy, fz) [N] and unit tangent u of the last step,
+    reversal values T*, T** [N], branch, peeled flag; the slip of i over the step
+    Delta delta (dx, dy, dz) [m] (already in the tangent plane); the unit normal n;
+    the elastic normal force P at the end of the step and at the previous step [N];
+    P_c [N]; R* [m]; E*, G* [Pa]; mu; `outer_branch` (alpha >= -0.48075 alpha_F).
+
+    Returns (fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t)
+    with k_t = 8 G* a theta [N/m], the spring stiffness used for damping (SPEC 5).
+    """
+    fx, fy, fz, ux, uy, uz, radicand, a = tangential_prepare(
+        fx, fy, fz, ux, uy, uz, peeled, nx, ny, nz, normal_force, pull_off,
+        reduced_radius, effective_modulus, effective_shear_modulus, outer_branch)
+    return tangential_advance(fx, fy, fz, ux, uy, uz, radicand, a, t_star, t_2star, branch, peeled,
+                              dx, dy, dz, normal_force, previous_normal_force, pull_off,
+                              effective_modulus, effective_shear_modulus, friction, slide_during_peeling,
+                              continuous_limit)
