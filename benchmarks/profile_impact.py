@@ -28,22 +28,22 @@ from agglodem.setups.impact import ImpactRun, ImpactSettings
 
 
 @njit
-def _repeat_kick_drift(n, x, v, w, a, aa, active, ref, dt, half_skin):
+def _repeat_kick_drift(n, x, v, w, a, aa, active, ref, dt, half_skin, domain, exit_step, exit_velocity):
     for _ in range(n):
-        stepper.kick_drift(x, v, w, a, aa, active, ref, dt, half_skin)
+        stepper.kick_drift(x, v, w, a, aa, active, ref, dt, half_skin, domain, 0, exit_step, exit_velocity)
 
 
 @njit
-def _repeat_pair_forces(n, x, v, w, r, m, active, pi, pj, hf, hi, pf, ti, tj, dt, params, flags, consts):
+def _repeat_pair_forces(n, x, v, w, r, m, active, pi, pj, hf, hi, terms, dt, params, flags, consts):
     for _ in range(n):
-        stepper.pair_forces(x, v, w, r, m, active, pi, pj, hf, hi, pf, ti, tj, dt, params, flags, consts)
+        stepper.pair_forces(x, v, w, r, m, active, pi, pj, hf, hi, terms, dt, params, flags, consts)
 
 
 @njit
-def _repeat_gather_kick(n, x, v, w, a, aa, r, m, inertia, active, start, entries, pf, ti, tj, whf, whi, wf, dt,
+def _repeat_gather_kick(n, x, v, w, a, aa, r, m, inertia, active, start, entries, terms, whf, whi, wf, dt,
                         wall_params, flags, wall_on, body, consts):
     for _ in range(n):
-        stepper.gather_kick(x, v, w, a, aa, r, m, inertia, active, start, entries, pf, ti, tj, whf, whi, wf, dt,
+        stepper.gather_kick(x, v, w, a, aa, r, m, inertia, active, start, entries, terms, whf, whi, wf, dt,
                             wall_params, flags, wall_on, body, consts, True)
 
 
@@ -59,19 +59,21 @@ def kernel_seconds(sim, repeats):
     a, aa, ref = sim.acc.copy(), sim.ang_acc.copy(), sim._ref_positions.copy()
     hf, hi, whf, whi = sim.pair_hf.copy(), sim.pair_hi.copy(), sim.wall_hf.copy(), sim.wall_hi.copy()
     n_pairs = sim.pair_i.shape[0]
-    pf, ti, tj = np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3)), np.zeros((n_pairs, 3))
+    terms = np.zeros((n_pairs, stepper.N_PAIR_TERMS))
+    active = sim.active.copy()
+    exit_step, exit_velocity = sim.exit_step.copy(), sim.exit_velocity.copy()
     wf = np.zeros_like(x)
     params, consts = sim._pair_params(), sim._constants()
     # dt = 0 keeps the kicks from moving the copied state far from the run's state
     calls = {
-        "integration (first kick, drift)": lambda n: _repeat_kick_drift(
-            n, x, v, w, a, aa, sim.active, ref, 0.0, 0.5 * sim.skin),
+        "integration (first kick, drift, domain exits)": lambda n: _repeat_kick_drift(
+            n, x, v, w, a, aa, active, ref, 0.0, 0.5 * sim.skin, sim._domain(), exit_step, exit_velocity),
         "pair forces": lambda n: _repeat_pair_forces(
-            n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, pf, ti, tj, sim.dt,
+            n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, terms, sim.dt,
             params, sim._flags, consts),
         "integration (gather, wall, second kick)": lambda n: _repeat_gather_kick(
             n, x, v, w, a, aa, sim.radii, sim.masses, sim.inertias, sim.active, sim._csr_start,
-            sim._csr_entries, pf, ti, tj, whf, whi, wf, 0.0, sim._wall_params, sim._flags, sim.wall,
+            sim._csr_entries, terms, whf, whi, wf, 0.0, sim._wall_params, sim._flags, sim.wall,
             sim._body(), consts),
         "neighbour search (per rebuild)": lambda n: _repeat_rebuild(
             n, x, sim.radii, sim.active, ref, sim.skin, sim.pair_i, sim.pair_j, sim.pair_hf.copy(),

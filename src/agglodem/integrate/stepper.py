@@ -2,8 +2,9 @@
 
 One step:
   1. kick-drift (prange over particles): v += dt/2 a, w += dt/2 dw/dt, x += dt v;
-  2. take particles that left the domain out; if the displacements since the last
-     build spread by more than the skin (see kick_drift), rebuild the list;
+     take particles that left the domain out;
+  2. if the displacements since the last build spread by more than the skin
+     (see kick_drift), rebuild the list;
   3. pair forces (prange over blocks of pairs): each pair writes its own force and
      torques and updates its own history row, with half-step velocities (SPEC 5);
   4. gather and kick (prange over particles): sum the pair terms in the fixed order
@@ -92,8 +93,13 @@ class Domain(NamedTuple):
 
 
 @njit(**PJIT)
-def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, half_skin):
-    """First half kick and drift; returns True when the neighbour list must be rebuilt.
+def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, half_skin,
+               domain, step, exit_step, exit_velocity):
+    """First half kick and drift, and exits from the domain; True when the neighbour list must be rebuilt.
+
+    A particle outside the domain after its drift is taken out of the force loop
+    and its exit (step number `step`, velocity) recorded (SPEC 8): every step, so
+    that an exit is recorded at its step whatever the skin.
 
     Pair distances change only by relative motion: if every displacement d_i since
     the build lies within skin/2 of one common vector c, no pair has closed by more
@@ -113,21 +119,32 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
             velocities[i, d] += h * acc[i, d]
             omegas[i, d] += h * ang_acc[i, d]
             positions[i, d] += dt * velocities[i, d]
-        sx = positions[i, 0] - ref_positions[i, 0]
-        sy = positions[i, 1] - ref_positions[i, 1]
-        sz = positions[i, 2] - ref_positions[i, 2]
+        x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
+        sx = x - ref_positions[i, 0]
+        sy = y - ref_positions[i, 1]
+        sz = z - ref_positions[i, 2]
         lo_x = min(lo_x, sx)
         lo_y = min(lo_y, sy)
         lo_z = min(lo_z, sz)
         hi_x = max(hi_x, sx)
         hi_y = max(hi_y, sy)
         hi_z = max(hi_z, sz)
+        if domain.enabled and (x < domain.lo_x or x > domain.hi_x or y < domain.lo_y or y > domain.hi_y
+                               or z < domain.lo_z or z > domain.hi_z):
+            active[i] = False
+            exit_step[i] = step
+            for d in range(3):
+                exit_velocity[i, d] = velocities[i, d]
     if hi_x < lo_x:
         return False  # no active particle
     ex, ey, ez = hi_x - lo_x, hi_y - lo_y, hi_z - lo_z
     return 0.25 * (ex * ex + ey * ey + ez * ez) > half_skin * half_skin
 
 
+#: Columns of the per-pair terms the pair loop writes and the gather sums, one row per
+#: pair (one row read per neighbour, not three arrays): force on i [N], torque on i and on j [N m].
+FORCE, TORQUE_I, TORQUE_J = 0, 3, 6
+N_PAIR_TERMS = 9
 #: Pairs per block of the pair loop: a block's stage data stay in L1 (128 x 28 floats).
 PAIR_BLOCK = 128
 # Columns of a block's stage data: geometry, the pair's constants, then `contact_prepare`'s output.
@@ -138,17 +155,15 @@ _N_STAGE = _PREPARED + 13
 
 
 @njit(**INLINE)
-def _no_force(p, pair_force, torque_i, torque_j):
-    for d in range(3):
-        pair_force[p, d] = 0.0
-        torque_i[p, d] = 0.0
-        torque_j[p, d] = 0.0
+def _no_force(p, terms):
+    for c in range(N_PAIR_TERMS):
+        terms[p, c] = 0.0
 
 
 @njit(**PJIT)
 def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                pair_force, torque_i, torque_j, dt, params, flags, consts):
-    """Every listed pair writes its own force on i and torques on i and j [N, N m] (SPEC 1, 3-5).
+                terms, dt, params, flags, consts):
+    """Every listed pair writes its row of `terms`: force on i, torques on i and j [N, N m] (SPEC 1, 3-5).
 
     Pairs are taken in blocks (prange over blocks), and each block in four
     passes: geometry and bond bookkeeping, the JKR inversion, `contact_prepare`,
@@ -170,7 +185,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             if not (active[i] and active[j]):
                 # A particle that left the domain exerts no force; its bonds are frozen, not
                 # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
-                _no_force(p, pair_force, torque_i, torque_j)
+                _no_force(p, terms)
                 continue
             dx = positions[j, 0] - positions[i, 0]
             dy = positions[j, 1] - positions[i, 1]
@@ -178,7 +193,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             dist = math.sqrt(dx * dx + dy * dy + dz * dz)
             overlap = radii[i] + radii[j] - dist
             if hi[p, BONDED] == 0 and overlap < 0.0:
-                _no_force(p, pair_force, torque_i, torque_j)  # no contact, no history
+                _no_force(p, terms)  # no contact, no history
                 continue
             if consts.uniform:
                 r_red, m_red = consts.reduced_radius, consts.reduced_mass
@@ -191,7 +206,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                                                       params.effective_modulus, flags)
             in_contact, formed = begin_contact(hf, hi, p, overlap, p_c, brk)
             if not in_contact:
-                _no_force(p, pair_force, torque_i, torque_j)
+                _no_force(p, terms)
                 continue
             inv = 1.0 / dist
             nx, ny, nz = dx * inv, dy * inv, dz * inv
@@ -242,20 +257,20 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             cy = nz * tx - nx * tz
             cz = nx * ty - ny * tx
             li, lj = stage[k, _ARM_I], stage[k, _ARM_J]
-            pair_force[p, 0] = fx
-            pair_force[p, 1] = fy
-            pair_force[p, 2] = fz
-            torque_i[p, 0] = li * cx
-            torque_i[p, 1] = li * cy
-            torque_i[p, 2] = li * cz
-            torque_j[p, 0] = lj * cx
-            torque_j[p, 1] = lj * cy
-            torque_j[p, 2] = lj * cz
+            terms[p, FORCE] = fx
+            terms[p, FORCE + 1] = fy
+            terms[p, FORCE + 2] = fz
+            terms[p, TORQUE_I] = li * cx
+            terms[p, TORQUE_I + 1] = li * cy
+            terms[p, TORQUE_I + 2] = li * cz
+            terms[p, TORQUE_J] = lj * cx
+            terms[p, TORQUE_J + 1] = lj * cy
+            terms[p, TORQUE_J + 2] = lj * cz
 
 
 @njit(**PJIT)
 def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                csr_start, csr_entries, pair_force, torque_i, torque_j,
+                csr_start, csr_entries, terms,
                 wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, second_kick):
     """Sum forces per particle, add wall and body forces, second half kick.
 
@@ -281,20 +296,20 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
         for k in range(csr_start[i], csr_start[i + 1]):
             e = csr_entries[k]
             if e >= 0:
-                fx += pair_force[e, 0]
-                fy += pair_force[e, 1]
-                fz += pair_force[e, 2]
-                mx += torque_i[e, 0]
-                my += torque_i[e, 1]
-                mz += torque_i[e, 2]
+                fx += terms[e, FORCE]
+                fy += terms[e, FORCE + 1]
+                fz += terms[e, FORCE + 2]
+                mx += terms[e, TORQUE_I]
+                my += terms[e, TORQUE_I + 1]
+                mz += terms[e, TORQUE_I + 2]
             else:
                 p = -e - 1
-                fx -= pair_force[p, 0]
-                fy -= pair_force[p, 1]
-                fz -= pair_force[p, 2]
-                mx += torque_j[p, 0]
-                my += torque_j[p, 1]
-                mz += torque_j[p, 2]
+                fx -= terms[p, FORCE]
+                fy -= terms[p, FORCE + 1]
+                fz -= terms[p, FORCE + 2]
+                mx += terms[p, TORQUE_J]
+                my += terms[p, TORQUE_J + 1]
+                mz += terms[p, TORQUE_J + 2]
         if wall_on:
             overlap = radii[i] - positions[i, 2]
             if overlap >= 0.0 or wall_hi[i, BONDED] != 0:
@@ -359,25 +374,6 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
 
 
 @njit(**JIT)
-def leave_domain(positions, velocities, active, domain, step, exit_step, exit_velocity):
-    """Take particles outside the domain out of the force loop and record their exit."""
-    if not domain.enabled:
-        return 0
-    left = 0
-    for i in range(positions.shape[0]):
-        if not active[i]:
-            continue
-        x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
-        if (x < domain.lo_x or x > domain.hi_x or y < domain.lo_y or y > domain.hi_y
-                or z < domain.lo_z or z > domain.hi_z):
-            active[i] = False
-            exit_step[i] = step
-            exit_velocity[i, :] = velocities[i, :]
-            left += 1
-    return left
-
-
-@njit(**JIT)
 def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi):
     """New neighbour list with carried history, and its CSR index."""
     new_i, new_j = candidate_pairs(positions, radii, active, skin)
@@ -401,29 +397,24 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
     n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
     """
     n_pairs = pair_i.shape[0]
-    pair_force = np.zeros((n_pairs, 3))
-    torque_i = np.zeros((n_pairs, 3))
-    torque_j = np.zeros((n_pairs, 3))
+    terms = np.zeros((n_pairs, N_PAIR_TERMS))
     n_rebuilds = 0
     dropped = 0
     for k in range(n_steps):
-        stale = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin)
-        # every step, so that an exit is recorded at its step whatever the skin
-        leave_domain(positions, velocities, active, domain, step + k + 1, exit_step, exit_velocity)
+        stale = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin,
+                           domain, step + k + 1, exit_step, exit_velocity)
         if stale:
             pair_i, pair_j, hf, hi, csr_start, csr_entries, d = rebuild(
                 positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi
             )
             dropped += d
             n_rebuilds += 1
-            if pair_i.shape[0] != pair_force.shape[0]:
-                pair_force = np.zeros((pair_i.shape[0], 3))
-                torque_i = np.zeros((pair_i.shape[0], 3))
-                torque_j = np.zeros((pair_i.shape[0], 3))
+            if pair_i.shape[0] != terms.shape[0]:
+                terms = np.zeros((pair_i.shape[0], N_PAIR_TERMS))
         pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                    pair_force, torque_i, torque_j, dt, pair_params, flags, consts)
+                    terms, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                          csr_start, csr_entries, pair_force, torque_i, torque_j,
+                          csr_start, csr_entries, terms,
                           wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, True)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
@@ -441,12 +432,10 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
     Returns (number of non-finite particles, per-pair force on i (n_pairs, 3)).
     """
     n_pairs = pair_i.shape[0]
-    pair_force = np.zeros((n_pairs, 3))
-    torque_i = np.zeros((n_pairs, 3))
-    torque_j = np.zeros((n_pairs, 3))
+    terms = np.zeros((n_pairs, N_PAIR_TERMS))
     pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                pair_force, torque_i, torque_j, 0.0, pair_params, flags, consts)
+                terms, 0.0, pair_params, flags, consts)
     bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                      csr_start, csr_entries, pair_force, torque_i, torque_j,
+                      csr_start, csr_entries, terms,
                       wall_hf, wall_hi, wall_force, 0.0, wall_params, flags, wall_on, body, consts, False)
-    return bad, pair_force
+    return bad, terms[:, FORCE:FORCE + 3].copy()
