@@ -54,40 +54,50 @@ def _insertion_sort(values, lo, hi):
 
 
 @njit(**INLINE)
-def _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, slot, pi, pj,
-               write):
-    """Partners of every particle of occupied cell c that come later in cell order.
+def _column_runs(c, cells, dims, sorted_keys, dense_start, cell_start, order, runs):
+    """The 9 runs of `order` (start, end) that hold the 27 cells around occupied cell c.
 
-    Each pair is seen once: particle k_i (a position in cell order) pairs only with
-    positions k > k_i of the 27 neighbouring cells. The three cells of a z-column
-    have consecutive keys, so each of the 9 neighbouring columns is one run of
-    `order`: read from the dense table, or found by two binary searches per cell
-    (not per particle). Counts into slot[k_i], or with `write` stores the pair as
-    (min, max) particle index at slot[k_i] and advances it.
+    The three cells of a z-column have consecutive keys: each column is one run,
+    read from the dense table or found by two binary searches (per cell, not per particle).
     """
     first = order[cell_start[c]]
     cx, cy, cz = cells[first, 0] + 1, cells[first, 1] + 1, cells[first, 2] + 1
+    q = 0
     for ox in range(-1, 2):
         for oy in range(-1, 2):
             base = ((cx + ox) * dims[1] + cy + oy) * dims[2] + cz
             if dense_start.shape[0] > 0:
-                lo, hi = dense_start[base - 1], dense_start[base + 2]
+                runs[q, 0], runs[q, 1] = dense_start[base - 1], dense_start[base + 2]
             else:
-                lo = np.searchsorted(sorted_keys, base - 1)
-                hi = np.searchsorted(sorted_keys, base + 1, side="right")
-            for k_i in range(cell_start[c], cell_start[c + 1]):
-                x, y, z, r = xs[k_i, 0], xs[k_i, 1], xs[k_i, 2], rs[k_i]
-                for k in range(max(lo, k_i + 1), hi):
-                    dx = xs[k, 0] - x
-                    dy = xs[k, 1] - y
-                    dz = xs[k, 2] - z
-                    cut = r + rs[k] + skin
-                    if dx * dx + dy * dy + dz * dz < cut * cut:
-                        if write:
-                            i, j = order[k_i], order[k]
-                            pi[slot[k_i]] = min(i, j)
-                            pj[slot[k_i]] = max(i, j)
-                        slot[k_i] += 1
+                runs[q, 0] = np.searchsorted(sorted_keys, base - 1)
+                runs[q, 1] = np.searchsorted(sorted_keys, base + 1, side="right")
+            q += 1
+
+
+@njit(**INLINE)
+def _scan_cell(c, xs, rs, skin, runs, cell_start, order, found_i, found_j, m):
+    """Partners of every particle of occupied cell c that come later in cell order.
+
+    Each pair is seen once: particle k_i (a position in cell order) pairs only with
+    positions k > k_i of the 27 neighbouring cells (`runs`, from `_column_runs`).
+    Stores each pair as (min, max) particle index from m on (the arrays have room
+    for every candidate, written or not); returns the new m.
+    """
+    for q in range(9):
+        lo, hi = runs[q, 0], runs[q, 1]
+        for k_i in range(cell_start[c], cell_start[c + 1]):
+            x, y, z, r = xs[k_i, 0], xs[k_i, 1], xs[k_i, 2], rs[k_i]
+            for k in range(max(lo, k_i + 1), hi):
+                dx = xs[k, 0] - x
+                dy = xs[k, 1] - y
+                dz = xs[k, 2] - z
+                cut = r + rs[k] + skin
+                # written always, kept only if close: no branch to mispredict
+                i, j = order[k_i], order[k]
+                found_i[m] = min(i, j)
+                found_j[m] = max(i, j)
+                m += 1 if dx * dx + dy * dy + dz * dz < cut * cut else 0
+    return m
 
 
 @njit(**JIT)
@@ -106,19 +116,43 @@ def candidate_pairs(positions, radii, active, skin):
             r_max = max(r_max, radii[i])
     cell_size = 2.0 * r_max + skin
     cells, keys, dims = _cell_keys(positions, active, cell_size)
-    order = np.argsort(keys, kind="mergesort")
+    # particles in cell order (stable: ties keep index order), and the cell table:
+    # unique keys and the start of their run in `order`
+    n_grid = dims[0] * dims[1] * dims[2]
+    dense_start = np.zeros(0, dtype=np.int64)
+    if n_grid <= DENSE_GRID_CELLS_PER_PARTICLE * n + 4096:
+        # a small grid (a packed agglomerate): dense table, and a counting sort
+        dense_start = np.zeros(n_grid + 1, dtype=np.int64)
+        n_inactive = 0
+        for i in range(n):
+            if keys[i] < 0:
+                n_inactive += 1
+            else:
+                dense_start[keys[i] + 1] += 1
+        dense_start[0] = n_inactive
+        for k in range(n_grid):
+            dense_start[k + 1] += dense_start[k]
+        order = np.empty(n, dtype=np.int64)
+        fill = dense_start.copy()
+        inactive_fill = 0
+        for i in range(n):
+            if keys[i] < 0:
+                order[inactive_fill] = i
+                inactive_fill += 1
+            else:
+                order[fill[keys[i]]] = i
+                fill[keys[i]] += 1
+    else:
+        order = np.argsort(keys, kind="mergesort")
     sorted_keys = keys[order]
-    # cell table: unique keys and the start of their run in `order`
     n_cells = 0
     for k in range(n):
         if sorted_keys[k] >= 0 and (k == 0 or sorted_keys[k] != sorted_keys[k - 1]):
             n_cells += 1
-    cell_key = np.empty(n_cells, dtype=np.int64)
     cell_start = np.empty(n_cells + 1, dtype=np.int64)
     c = 0
     for k in range(n):
         if sorted_keys[k] >= 0 and (k == 0 or sorted_keys[k] != sorted_keys[k - 1]):
-            cell_key[c] = sorted_keys[k]
             cell_start[c] = k
             c += 1
     cell_start[n_cells] = n
@@ -126,37 +160,24 @@ def candidate_pairs(positions, radii, active, skin):
     xs = np.empty((n, 3))
     rs = np.empty(n)
     for k in range(n):
-        xs[k, :] = positions[order[k], :]
+        for d in range(3):
+            xs[k, d] = positions[order[k], d]
         rs[k] = radii[order[k]]
-    # dense cell table when the grid is small (a packed agglomerate); else binary search
-    n_grid = dims[0] * dims[1] * dims[2]
-    dense_start = np.zeros(0, dtype=np.int64)
-    if n_grid <= DENSE_GRID_CELLS_PER_PARTICLE * n + 4096:
-        dense_start = np.zeros(n_grid + 1, dtype=np.int64)
-        n_inactive = 0
-        for k in range(n):
-            if sorted_keys[k] < 0:
-                n_inactive += 1
-            else:
-                dense_start[sorted_keys[k] + 1] += 1
-        dense_start[0] = n_inactive
-        for k in range(n_grid):
-            dense_start[k + 1] += dense_start[k]
 
-    counts = np.zeros(n, dtype=np.int64)
-    dummy = np.zeros(0, dtype=np.int64)
+    # one pass: room for every candidate of every cell (its particles x the 27 cells' particles)
+    runs = np.empty((n_cells, 9, 2), dtype=np.int64)
+    room = 0
     for c in range(n_cells):
-        _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, counts,
-                   dummy, dummy, False)
-    fill = np.zeros(n, dtype=np.int64)
-    for k in range(1, n):
-        fill[k] = fill[k - 1] + counts[k - 1]
-    n_pairs = fill[n - 1] + counts[n - 1]
-    found_i = np.empty(n_pairs, dtype=np.int64)
-    found_j = np.empty(n_pairs, dtype=np.int64)
+        _column_runs(c, cells, dims, sorted_keys, dense_start, cell_start, order, runs[c])
+        around = 0
+        for q in range(9):
+            around += runs[c, q, 1] - runs[c, q, 0]
+        room += (cell_start[c + 1] - cell_start[c]) * around
+    found_i = np.empty(room, dtype=np.int64)
+    found_j = np.empty(room, dtype=np.int64)
+    n_pairs = 0
     for c in range(n_cells):
-        _scan_cell(c, xs, rs, skin, cells, dims, sorted_keys, dense_start, cell_start, order, fill,
-                   found_i, found_j, True)
+        n_pairs = _scan_cell(c, xs, rs, skin, runs[c], cell_start, order, found_i, found_j, n_pairs)
     # counting sort by i, then each i's few partners by j: the list sorted by (i, j)
     offsets = np.zeros(n + 1, dtype=np.int64)
     for p in range(n_pairs):
@@ -220,8 +241,10 @@ def merge_history(n_particles, new_i, new_j, old_i, old_j, old_hf, old_hi):
         while s < n_old and old_keys[s] < out_keys[r]:
             s += 1
         if s < n_old and old_keys[s] == out_keys[r]:
-            hf[r, :] = old_hf[s, :]
-            hi[r, :] = old_hi[s, :]
+            for col in range(N_FLOAT):
+                hf[r, col] = old_hf[s, col]
+            for col in range(N_INT):
+                hi[r, col] = old_hi[s, col]
             carried[s] = True
     dropped = 0
     for s in range(n_old):
