@@ -105,8 +105,9 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     the build lies within skin/2 of one common vector c, no pair has closed by more
     than the skin (|d_i - d_j| <= |d_i - c| + |c - d_j|). c is the centre of the
     displacements' bounding box, so an agglomerate flying or bouncing as a whole
-    does not trigger rebuilds; the test is on the box's half-diagonal (an upper
-    bound of max |d_i - c|).
+    does not trigger rebuilds. The box's half-diagonal bounds max |d_i - c| from
+    above; only when that bound exceeds skin/2 is max |d_i - c| itself measured
+    (fragments flying apart in all directions rebuild ~1.7x less often).
     """
     n = positions.shape[0]
     h = 0.5 * dt
@@ -138,7 +139,24 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     if hi_x < lo_x:
         return False  # no active particle
     ex, ey, ez = hi_x - lo_x, hi_y - lo_y, hi_z - lo_z
-    return 0.25 * (ex * ex + ey * ey + ez * ez) > half_skin * half_skin
+    if 0.25 * (ex * ex + ey * ey + ez * ez) <= half_skin * half_skin:
+        return False
+    # the bound failed: measure max |d_i - c| itself (it is up to sqrt(3) x smaller)
+    return _farthest_from(positions, ref_positions, active, 0.5 * (lo_x + hi_x), 0.5 * (lo_y + hi_y),
+                          0.5 * (lo_z + hi_z)) > half_skin * half_skin
+
+
+@njit(**PJIT)
+def _farthest_from(positions, ref_positions, active, cx, cy, cz):
+    """max |d_i - c|^2 over active particles [m^2], d_i the displacement since the last build."""
+    far = 0.0
+    for i in prange(positions.shape[0]):
+        if active[i]:
+            sx = positions[i, 0] - ref_positions[i, 0] - cx
+            sy = positions[i, 1] - ref_positions[i, 1] - cy
+            sz = positions[i, 2] - ref_positions[i, 2] - cz
+            far = max(far, sx * sx + sy * sy + sz * sz)
+    return far
 
 
 #: Columns of the per-pair terms the pair loop writes and the gather sums, one row per

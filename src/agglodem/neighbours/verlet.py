@@ -8,9 +8,9 @@ Positions in m.
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .._jit import INLINE, JIT
+from .._jit import INLINE, JIT, PJIT
 from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
 
 #: Use a dense cell table while the grid has at most this many cells per particle.
@@ -100,12 +100,19 @@ def _scan_cell(c, xs, rs, skin, runs, cell_start, order, found_i, found_j, m):
     return m
 
 
+@njit(**PJIT)
+def _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found_i, found_j, found_end):
+    """`_scan_cell` for every occupied cell, each from its own offset (prange over cells)."""
+    for c in prange(cell_start.shape[0] - 1):
+        found_end[c] = _scan_cell(c, xs, rs, skin, runs[c], cell_start, order, found_i, found_j, room_start[c])
+
+
 @njit(**JIT)
 def candidate_pairs(positions, radii, active, skin):
     """Pairs (i < j) of active particles with |x_j - x_i| < R_i + R_j + skin, sorted.
 
-    Serial: on one or two threads the parallel version was slower (each parallel
-    region costs more than this search of a 5000-sphere agglomerate, ~2 ms).
+    The distance scan runs over cells in parallel (each cell writes its own
+    slice); the sorting around it is serial.
     """
     n = positions.shape[0]
     if n == 0:
@@ -164,34 +171,38 @@ def candidate_pairs(positions, radii, active, skin):
             xs[k, d] = positions[order[k], d]
         rs[k] = radii[order[k]]
 
-    # one pass: room for every candidate of every cell (its particles x the 27 cells' particles)
+    # one pass: each cell writes its pairs from its own offset, which leaves room for
+    # every candidate (its particles x the 27 cells' particles)
     runs = np.empty((n_cells, 9, 2), dtype=np.int64)
-    room = 0
+    room_start = np.zeros(n_cells + 1, dtype=np.int64)
     for c in range(n_cells):
         _column_runs(c, cells, dims, sorted_keys, dense_start, cell_start, order, runs[c])
         around = 0
         for q in range(9):
             around += runs[c, q, 1] - runs[c, q, 0]
-        room += (cell_start[c + 1] - cell_start[c]) * around
-    found_i = np.empty(room, dtype=np.int64)
-    found_j = np.empty(room, dtype=np.int64)
-    n_pairs = 0
-    for c in range(n_cells):
-        n_pairs = _scan_cell(c, xs, rs, skin, runs[c], cell_start, order, found_i, found_j, n_pairs)
+        room_start[c + 1] = room_start[c] + (cell_start[c + 1] - cell_start[c]) * around
+    found_i = np.empty(room_start[n_cells], dtype=np.int64)
+    found_j = np.empty(room_start[n_cells], dtype=np.int64)
+    found_end = np.empty(n_cells, dtype=np.int64)
+    _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found_i, found_j, found_end)
     # counting sort by i, then each i's few partners by j: the list sorted by (i, j)
     offsets = np.zeros(n + 1, dtype=np.int64)
-    for p in range(n_pairs):
-        offsets[found_i[p] + 1] += 1
+    n_pairs = 0
+    for c in range(n_cells):
+        for p in range(room_start[c], found_end[c]):
+            offsets[found_i[p] + 1] += 1
+        n_pairs += found_end[c] - room_start[c]
     for i in range(n):
         offsets[i + 1] += offsets[i]
     pi = np.empty(n_pairs, dtype=np.int64)
     pj = np.empty(n_pairs, dtype=np.int64)
     slot = offsets[:n].copy()
-    for p in range(n_pairs):
-        i = found_i[p]
-        pi[slot[i]] = i
-        pj[slot[i]] = found_j[p]
-        slot[i] += 1
+    for c in range(n_cells):
+        for p in range(room_start[c], found_end[c]):
+            i = found_i[p]
+            pi[slot[i]] = i
+            pj[slot[i]] = found_j[p]
+            slot[i] += 1
     for i in range(n):
         _insertion_sort(pj, offsets[i], offsets[i + 1])
     return pi, pj
