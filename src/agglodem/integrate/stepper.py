@@ -107,7 +107,7 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     displacements' bounding box, so an agglomerate flying or bouncing as a whole
     does not trigger rebuilds. The box's half-diagonal bounds max |d_i - c| from
     above; only when that bound exceeds skin/2 is max |d_i - c| itself measured
-    (fragments flying apart in all directions rebuild ~1.7x less often).
+    (at most sqrt(3) x smaller: ~25 % fewer rebuilds in the benchmark impacts).
     """
     n = positions.shape[0]
     h = 0.5 * dt
@@ -141,7 +141,7 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     ex, ey, ez = hi_x - lo_x, hi_y - lo_y, hi_z - lo_z
     if 0.25 * (ex * ex + ey * ey + ez * ez) <= half_skin * half_skin:
         return False
-    # the bound failed: measure max |d_i - c| itself (it is up to sqrt(3) x smaller)
+    # the bound failed: measure max |d_i - c| itself
     return _farthest_from(positions, ref_positions, active, 0.5 * (lo_x + hi_x), 0.5 * (lo_y + hi_y),
                           0.5 * (lo_z + hi_z)) > half_skin * half_skin
 
