@@ -9,13 +9,18 @@ not physics. Each agglodem measurement runs in its own process (numba's thread p
 is per process); medians of --repeats.
 
     python benchmarks/impact_throughput.py [--steps 2000] [--repeats 3] [--no-lammps]
-        [--agglomerate shared/data/agglomerate_5000_lammps.txt]
+        [--order morton|file] [--agglomerate shared/data/agglomerate_5000_lammps.txt]
 
 The agglomerate is placed 0.1 um above the wall and every primary given (0, 0, -V),
 gravity on, the SPEC domain (as `agglodem impact`); bonds are those with alpha >= 0.
 agglodem's timed window starts after 500 warm-up steps (numba compilation); LAMMPS's
 loop time covers its steps 0..N (its setup is not in the loop time). Both windows hold
 the first contact with the wall (the gap closes in 0.5 us or less).
+
+--order morton (default) numbers the primaries along a Z-order curve before both
+codes get them (agglodem.neighbours.ordering.spatial_order), as LAMMPS sorts its
+own atoms (atom_modify sort, on by default); --order file keeps the file's order
+(random insertion order for the shared agglomerate).
 """
 
 import argparse
@@ -34,15 +39,26 @@ CASES = ((1.0, 0.2, 5.3e-9), (0.02, 1.0, 1.1e-9), (1e-5, 5.0, 1.1e-9))
 WARMUP_STEPS = 500
 
 
-def agglodem_rate(path, gamma, velocity, dt, steps, threads):
+def load(path, order):
+    """Positions and radii [m] of the agglomerate file, in the file's order or in Z-order."""
+    from agglodem.benchmarking.lammps import load_agglomerate_txt
+    from agglodem.neighbours.ordering import spatial_order
+
+    x, r = load_agglomerate_txt(path)
+    if order == "morton":
+        o = spatial_order(x)
+        x, r = x[o], r[o]
+    return x, r
+
+
+def agglodem_rate(path, order, gamma, velocity, dt, steps, threads):
     """particle-steps/s of `steps` impact steps after the warm-up (one process, `threads`)."""
     import time
 
     import agglodem
-    from agglodem.benchmarking.lammps import load_agglomerate_txt
     from agglodem.simulation import DomainBox
 
-    x, r = load_agglomerate_txt(path)
+    x, r = load(path, order)
     x = x - x.mean(axis=0)
     x[:, 2] += 1e-7 - (x[:, 2] - r).min()
     v = np.zeros_like(x)
@@ -57,10 +73,10 @@ def agglodem_rate(path, gamma, velocity, dt, steps, threads):
             "bonds": int(len(sim.bonds()["i"]))}
 
 
-def lammps_rate(path, gamma, velocity, dt, steps, ranks, repeats, workdir):
-    from agglodem.benchmarking.lammps import load_agglomerate_txt, run_lammps_median, write_lammps_case
+def lammps_rate(path, order, gamma, velocity, dt, steps, ranks, repeats, workdir):
+    from agglodem.benchmarking.lammps import run_lammps_median, write_lammps_case
 
-    x, r = load_agglomerate_txt(path)
+    x, r = load(path, order)
     directory = Path(workdir) / f"g{gamma:g}_v{velocity:g}"
     write_lammps_case(directory, x, r, surface_energy=gamma, velocity=velocity, dt=dt, n_steps=steps)
     return run_lammps_median(directory, ranks, repeats=repeats)
@@ -73,18 +89,20 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--no-lammps", action="store_true")
+    parser.add_argument("--order", choices=("morton", "file"), default="morton",
+                        help="particle numbering given to both codes (default: Z-order)")
     parser.add_argument("--child", nargs=5, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         gamma, velocity, dt, steps, threads = args.child
-        print(json.dumps(agglodem_rate(args.agglomerate, float(gamma), float(velocity), float(dt), int(steps),
-                                       int(threads))))
+        print(json.dumps(agglodem_rate(args.agglomerate, args.order, float(gamma), float(velocity), float(dt),
+                                       int(steps), int(threads))))
         return
     from agglodem.benchmarking.lammps import find_lammps, lammps_version
 
     exe = None if args.no_lammps else find_lammps()
     print(f"# {args.steps} steps per run, median of {args.repeats}; load average {os.getloadavg()[0]:.2f}; "
-          f"LAMMPS: {lammps_version(exe) if exe else 'not used'}")
+          f"LAMMPS: {lammps_version(exe) if exe else 'not used'}; particle order: {args.order}")
     print("gamma_J_m2  V_m_s  dt_s     cores  agglodem_pps  lammps_pps  ratio")
     workdir = tempfile.mkdtemp(prefix="agglodem-bench-")
     for gamma, velocity, dt in CASES:
@@ -92,15 +110,16 @@ def main():
             rates = []
             for _ in range(args.repeats):
                 out = subprocess.run(
-                    [sys.executable, __file__, "--agglomerate", args.agglomerate, "--child", str(gamma),
+                    [sys.executable, __file__, "--agglomerate", args.agglomerate, "--order", args.order,
+                     "--child", str(gamma),
                      str(velocity), str(dt), str(args.steps), str(cores)],
                     check=True, capture_output=True, text=True).stdout
                 rates.append(json.loads(out.strip().splitlines()[-1])["particle_steps_per_s"])
             ours = statistics.median(rates)
             theirs = None
             if exe:
-                theirs = lammps_rate(args.agglomerate, gamma, velocity, dt, args.steps, cores, args.repeats,
-                                     workdir)["particle_steps_per_s"]
+                theirs = lammps_rate(args.agglomerate, args.order, gamma, velocity, dt, args.steps, cores,
+                                     args.repeats, workdir)["particle_steps_per_s"]
             ratio = f"{ours / theirs:.2f}" if theirs else "-"
             print(f"{gamma:<10g}  {velocity:<5g}  {dt:<7.2g}  {cores:<5d}  {ours:<12.3e}  "
                   f"{(f'{theirs:.3e}' if theirs else '-'):<10}  {ratio}", flush=True)
