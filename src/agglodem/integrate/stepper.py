@@ -169,7 +169,8 @@ PAIR_BLOCK = 128
 (_OVERLAP, _NX, _NY, _NZ, _VCX, _VCY, _VCZ, _ARM_I, _ARM_J, _FORMED, _R_RED, _M_RED, _P_C, _A0,
  _MAX_TENSION) = range(15)
 _PREPARED = 15
-_N_STAGE = _PREPARED + 13
+_N_PREPARED = 13  # the length of `contact_prepare`'s output
+_N_STAGE = _PREPARED + _N_PREPARED
 
 
 @njit(**INLINE)
@@ -259,7 +260,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                 hf, hi, rows[k], stage[k, _FORMED] != 0.0, stage[k, _OVERLAP], stage[k, _NX], stage[k, _NY],
                 stage[k, _NZ], stage[k, _VCX], stage[k, _VCY], stage[k, _VCZ], stage[k, _R_RED], stage[k, _M_RED],
                 stage[k, _P_C], stage[k, _A0], stage[k, _MAX_TENSION], params, flags)
-            for c in range(13):
+            for c in range(_N_PREPARED):
                 stage[k, _PREPARED + c] = prepared[c]
         for k in range(m):
             p = rows[k]

@@ -42,6 +42,22 @@ def _cell_keys(positions, active, cell_size):
 
 
 @njit(**INLINE)
+def _stable_counting_order(buckets, n_buckets):
+    """Indices sorting `buckets` (ints in [0, n_buckets)) stably, and each bucket's start, (n_buckets + 1,)."""
+    start = np.zeros(n_buckets + 1, dtype=np.int64)
+    for i in range(buckets.shape[0]):
+        start[buckets[i] + 1] += 1
+    for b in range(n_buckets):
+        start[b + 1] += start[b]
+    fill = start[:n_buckets].copy()
+    order = np.empty(buckets.shape[0], dtype=np.int64)
+    for i in range(buckets.shape[0]):
+        order[fill[buckets[i]]] = i
+        fill[buckets[i]] += 1
+    return order, start
+
+
+@njit(**INLINE)
 def _insertion_sort(values, lo, hi):
     """Sort values[lo:hi] in place (short runs: a particle's few partners)."""
     for k in range(lo + 1, hi):
@@ -128,27 +144,11 @@ def candidate_pairs(positions, radii, active, skin):
     n_grid = dims[0] * dims[1] * dims[2]
     dense_start = np.zeros(0, dtype=np.int64)
     if n_grid <= DENSE_GRID_CELLS_PER_PARTICLE * n + 4096:
-        # a small grid (a packed agglomerate): dense table, and a counting sort
-        dense_start = np.zeros(n_grid + 1, dtype=np.int64)
-        n_inactive = 0
-        for i in range(n):
-            if keys[i] < 0:
-                n_inactive += 1
-            else:
-                dense_start[keys[i] + 1] += 1
-        dense_start[0] = n_inactive
-        for k in range(n_grid):
-            dense_start[k + 1] += dense_start[k]
-        order = np.empty(n, dtype=np.int64)
-        fill = dense_start.copy()
-        inactive_fill = 0
-        for i in range(n):
-            if keys[i] < 0:
-                order[inactive_fill] = i
-                inactive_fill += 1
-            else:
-                order[fill[keys[i]]] = i
-                fill[keys[i]] += 1
+        # a small grid (a packed agglomerate): a counting sort, whose bucket starts are the
+        # dense table; every negative key (inactive: -1; a non-finite position: garbage)
+        # goes to bucket 0, first, as the cell scan below skips keys < 0
+        order, bucket_start = _stable_counting_order(np.maximum(keys, -1) + 1, n_grid + 1)
+        dense_start = bucket_start[1:]
     else:
         order = np.argsort(keys, kind="mergesort")
     sorted_keys = keys[order]
