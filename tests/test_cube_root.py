@@ -42,16 +42,20 @@ def test_cube_root_is_exact_on_cubes_and_passes_special_values_through():
     assert cube_root(0.0) == 0.0
     assert cube_root(np.inf) == np.inf
     assert np.isnan(cube_root(np.nan))
-    tiny = 5e-320  # subnormal: handed to the C library
+    tiny = 5e-320  # subnormal: scaled to normal first, as glibc's frexp does
     assert cube_root(tiny) == pytest.approx(tiny ** (1.0 / 3.0), rel=1e-12)
+    assert np.signbit(cube_root(-0.0)) and cube_root(-np.inf) == -np.inf
 
 
 @pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="cube_root reproduces glibc's cbrt bit for bit")
 def test_cube_root_gives_glibc_cbrt_bit_for_bit():
     libm = ctypes.CDLL(ctypes.util.find_library("m"))
     libm.cbrt.restype, libm.cbrt.argtypes = ctypes.c_double, [ctypes.c_double]
-    x = _inputs(20000, seed=2)
+    rng = np.random.default_rng(3)
+    subnormals = rng.uniform(0.0, 2.2250738585072014e-308, 2000) * rng.choice([-1.0, 1.0], 2000)
+    x = np.concatenate([_inputs(20000, seed=2), subnormals, 5e-324 * np.arange(1.0, 50.0), [0.0, -0.0]])
     y = np.empty_like(x)
     _cube_roots(x, y)
-    mismatches = [xk for xk, yk in zip(x, y) if libm.cbrt(float(xk)) != yk]
+    mismatches = [xk for xk, yk in zip(x, y)
+                  if np.float64(libm.cbrt(float(xk))).view(np.int64) != np.float64(yk).view(np.int64)]
     assert mismatches == []

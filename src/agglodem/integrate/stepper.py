@@ -22,8 +22,10 @@ from numba import njit, prange
 from .._jit import INLINE, JIT, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
 from ..physics.contact.model import (apply_contact, begin_contact, contact_constants, contact_finish,
-                                     contact_prepare, invert_jkr, lever_arm)
-from ..state.contacts import BONDED
+                                     damped_contact_force, hertz_state, invert_jkr, jkr_state, lever_arm,
+                                     prepare_from_state)
+from ..physics.contact.tangential import peeling_increment
+from ..state.contacts import BONDED, FT_X, FT_Y, FT_Z, JKR_ROOT, P_PREV, PEELED, SLIDING, U_X, U_Y, U_Z
 
 STATUS_DONE = 0
 STATUS_NON_FINITE = 2
@@ -163,14 +165,20 @@ def _farthest_from(positions, ref_positions, active, cx, cy, cz):
 #: pair (one row read per neighbour, not three arrays): force on i [N], torque on i and on j [N m].
 FORCE, TORQUE_I, TORQUE_J = 0, 3, 6
 N_PAIR_TERMS = 9
-#: Pairs per block of the pair loop: a block's stage data stay in L1 (128 x 28 floats).
+#: Pairs per block of the pair loop: a block's stage data (46 x 128 floats) stay in L1/L2.
 PAIR_BLOCK = 128
-# Columns of a block's stage data: geometry, the pair's constants, then `contact_prepare`'s output.
+# Rows of a block's stage data (one column per contact, so that a pass reads each quantity
+# contiguously and vectorises): geometry, the pair's constants, its history, ...
 (_OVERLAP, _NX, _NY, _NZ, _VCX, _VCY, _VCZ, _ARM_I, _ARM_J, _FORMED, _R_RED, _M_RED, _P_C, _A0,
- _MAX_TENSION) = range(15)
-_PREPARED = 15
-_N_PREPARED = 13  # the length of `contact_prepare`'s output
-_N_STAGE = _PREPARED + _N_PREPARED
+ _MAX_TENSION, _ROOT, _FT_X, _FT_Y, _FT_Z, _U_X, _U_Y, _U_Z, _PEELED) = range(23)
+# ... `contact_prepare`'s values, ...
+_PREPARED = 23
+(_P, _F_DN, _VT_X, _VT_Y, _VT_Z, _FR_X, _FR_Y, _FR_Z, _UR_X, _UR_Y, _UR_Z, _RADICAND, _A_T) = range(
+    _PREPARED, _PREPARED + 13)
+# ... and the step of a contact that keeps peeling (used where _PEELING is 1): spring F_t, force on i,
+# tangential force on i.
+(_PEELING, _FS_X, _FS_Y, _FS_Z, _FI_X, _FI_Y, _FI_Z, _FTI_X, _FTI_Y, _FTI_Z) = range(_PREPARED + 13, _PREPARED + 23)
+_N_STAGE = _PREPARED + 23
 
 
 @njit(**INLINE)
@@ -179,25 +187,80 @@ def _no_force(p, terms):
         terms[p, c] = 0.0
 
 
+@njit(**INLINE)
+def _prepare_into(stage, k, a, p, k_n, params, flags):
+    """`prepare_from_state` for contact k of a block, from its stage column into it."""
+    (p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t) = prepare_from_state(
+        a, p, k_n, stage[_OVERLAP, k], stage[_NX, k], stage[_NY, k], stage[_NZ, k], stage[_VCX, k],
+        stage[_VCY, k], stage[_VCZ, k], stage[_FT_X, k], stage[_FT_Y, k], stage[_FT_Z, k], stage[_U_X, k],
+        stage[_U_Y, k], stage[_U_Z, k], stage[_PEELED, k] != 0.0, stage[_R_RED, k], stage[_M_RED, k],
+        stage[_P_C, k], stage[_MAX_TENSION, k], params, flags)
+    stage[_P, k] = p
+    stage[_F_DN, k] = f_dn
+    stage[_VT_X, k] = vtx
+    stage[_VT_Y, k] = vty
+    stage[_VT_Z, k] = vtz
+    stage[_FR_X, k] = fx
+    stage[_FR_Y, k] = fy
+    stage[_FR_Z, k] = fz
+    stage[_UR_X, k] = ux
+    stage[_UR_Y, k] = uy
+    stage[_UR_Z, k] = uz
+    stage[_RADICAND, k] = radicand
+    stage[_A_T, k] = a_t
+
+
+@njit(**INLINE)
+def _peeling_step_into(stage, k, dt, params, flags):
+    """`contact_finish` for contact k of a block if it is peeling and stays so through the step.
+
+    Sets `_PEELING` (1: this is its step; 0: `contact_finish` must run) and the
+    new spring force, force on i and tangential force. No branch: vectorises.
+    """
+    fx, fy, fz, radicand, k_t = peeling_increment(
+        stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k], stage[_A_T, k], stage[_VT_X, k] * dt,
+        stage[_VT_Y, k] * dt, stage[_VT_Z, k] * dt, stage[_P, k], stage[_P_C, k], params.effective_modulus,
+        params.effective_shear_modulus)
+    # not yet peeled, peeling before and after the increment, and no sliding limit while peeling
+    peeling = (stage[_PEELED, k] == 0.0 and stage[_RADICAND, k] > 0.0 and radicand > 0.0
+               and not flags.slide_during_peeling)
+    fix, fiy, fiz, ftx, fty, ftz = damped_contact_force(
+        stage[_NX, k], stage[_NY, k], stage[_NZ, k], stage[_P, k], stage[_F_DN, k], fx, fy, fz,
+        stage[_VT_X, k], stage[_VT_Y, k], stage[_VT_Z, k], k_t, False, stage[_M_RED, k], params.damping)
+    stage[_PEELING, k] = 1.0 if peeling else 0.0
+    stage[_FS_X, k] = fx
+    stage[_FS_Y, k] = fy
+    stage[_FS_Z, k] = fz
+    stage[_FI_X, k] = fix
+    stage[_FI_Y, k] = fiy
+    stage[_FI_Z, k] = fiz
+    stage[_FTI_X, k] = ftx
+    stage[_FTI_Y, k] = fty
+    stage[_FTI_Z, k] = ftz
+
+
 @njit(**PJIT)
 def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 terms, dt, params, flags, consts):
     """Every listed pair writes its row of `terms`: force on i, torques on i and j [N, N m] (SPEC 1, 3-5).
 
     Pairs are taken in blocks (prange over blocks), and each block in four
-    passes: geometry and bond bookkeeping, the JKR inversion, `contact_prepare`,
-    `contact_finish`. Each pass's loop body is short enough for the CPU to overlap
-    the square roots, divisions and Newton steps of successive contacts, which one
-    long body per contact serialised (~20 % faster). Every contact sees the same
-    operations in the same order as in `apply_contact`: results are bit for bit
-    those of one call per contact. Updates the history rows; zeros for pairs out
-    of contact.
+    passes: geometry, bond bookkeeping and the history into the block's stage
+    data; the JKR inversion; normal state, dashpot and `tangential_prepare`;
+    `contact_finish`. The third pass has no branch and reads and writes the stage
+    data contiguously, so LLVM vectorises it (4 contacts per instruction); the
+    others are short loop bodies whose square roots, divisions and Newton steps
+    the CPU overlaps across contacts. Every contact sees the same operations in
+    the same order as in `apply_contact`: results are bit for bit those of one
+    call per contact. Updates the history rows; zeros for pairs out of contact.
     """
     n_pairs = pair_i.shape[0]
+    e_star = params.effective_modulus
     for b in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
-        stage = np.empty((PAIR_BLOCK, _N_STAGE))
+        stage = np.empty((_N_STAGE, PAIR_BLOCK))
         rows = np.empty(PAIR_BLOCK, dtype=np.int64)
         m = 0
+        adhesive = True  # every contact of the block: the vectorised JKR pass
         for p in range(b * PAIR_BLOCK, min((b + 1) * PAIR_BLOCK, n_pairs)):
             i = pair_i[p]
             j = pair_j[p]
@@ -235,47 +298,75 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             wx = li * omegas[i, 0] + lj * omegas[j, 0]
             wy = li * omegas[i, 1] + lj * omegas[j, 1]
             wz = li * omegas[i, 2] + lj * omegas[j, 2]
-            stage[m, _OVERLAP] = overlap
-            stage[m, _NX] = nx
-            stage[m, _NY] = ny
-            stage[m, _NZ] = nz
-            stage[m, _VCX] = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
-            stage[m, _VCY] = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
-            stage[m, _VCZ] = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
-            stage[m, _ARM_I] = li
-            stage[m, _ARM_J] = lj
-            stage[m, _FORMED] = 1.0 if formed else 0.0
-            stage[m, _R_RED] = r_red
-            stage[m, _M_RED] = m_red
-            stage[m, _P_C] = p_c
-            stage[m, _A0] = a0
-            stage[m, _MAX_TENSION] = mxt
+            stage[_OVERLAP, m] = overlap
+            stage[_NX, m] = nx
+            stage[_NY, m] = ny
+            stage[_NZ, m] = nz
+            stage[_VCX, m] = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
+            stage[_VCY, m] = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
+            stage[_VCZ, m] = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
+            stage[_ARM_I, m] = li
+            stage[_ARM_J, m] = lj
+            stage[_FORMED, m] = 1.0 if formed else 0.0
+            stage[_R_RED, m] = r_red
+            stage[_M_RED, m] = m_red
+            stage[_P_C, m] = p_c
+            stage[_A0, m] = a0
+            stage[_MAX_TENSION, m] = mxt
+            stage[_FT_X, m] = hf[p, FT_X]
+            stage[_FT_Y, m] = hf[p, FT_Y]
+            stage[_FT_Z, m] = hf[p, FT_Z]
+            stage[_U_X, m] = hf[p, U_X]
+            stage[_U_Y, m] = hf[p, U_Y]
+            stage[_U_Z, m] = hf[p, U_Z]
+            stage[_PEELED, m] = 1.0 if hi[p, PEELED] != 0 else 0.0
+            adhesive = adhesive and p_c > 0.0
             rows[m] = p
             m += 1
         for k in range(m):
-            if stage[k, _P_C] > 0.0:
-                invert_jkr(hf, rows[k], stage[k, _OVERLAP], stage[k, _R_RED], stage[k, _A0])
+            if stage[_P_C, k] > 0.0:
+                invert_jkr(hf, rows[k], stage[_OVERLAP, k], stage[_R_RED, k], stage[_A0, k])
+                stage[_ROOT, k] = hf[rows[k], JKR_ROOT]
+        if adhesive:
+            for k in range(m):  # vectorised: no branch, contiguous columns
+                a, p_el, k_n = jkr_state(stage[_ROOT, k], stage[_P_C, k], stage[_A0, k], e_star)
+                _prepare_into(stage, k, a, p_el, k_n, params, flags)
+        else:
+            for k in range(m):
+                if stage[_P_C, k] > 0.0:
+                    a, p_el, k_n = jkr_state(stage[_ROOT, k], stage[_P_C, k], stage[_A0, k], e_star)
+                else:
+                    a, p_el, k_n = hertz_state(stage[_OVERLAP, k], stage[_R_RED, k], e_star)
+                _prepare_into(stage, k, a, p_el, k_n, params, flags)
+        # The step of a contact that keeps peeling (most bonds), vectorised; `contact_finish`
+        # (the Mindlin-Deresiewicz branches, sliding, the end of peeling) for the others.
         for k in range(m):
-            prepared = contact_prepare(
-                hf, hi, rows[k], stage[k, _FORMED] != 0.0, stage[k, _OVERLAP], stage[k, _NX], stage[k, _NY],
-                stage[k, _NZ], stage[k, _VCX], stage[k, _VCY], stage[k, _VCZ], stage[k, _R_RED], stage[k, _M_RED],
-                stage[k, _P_C], stage[k, _A0], stage[k, _MAX_TENSION], params, flags)
-            for c in range(_N_PREPARED):
-                stage[k, _PREPARED + c] = prepared[c]
+            _peeling_step_into(stage, k, dt, params, flags)
         for k in range(m):
             p = rows[k]
-            nx, ny, nz = stage[k, _NX], stage[k, _NY], stage[k, _NZ]
-            q = _PREPARED
-            fx, fy, fz, tx, ty, tz, p_el = contact_finish(
-                hf, hi, p, nx, ny, nz, stage[k, q], stage[k, q + 1], stage[k, q + 2], stage[k, q + 3],
-                stage[k, q + 4], stage[k, q + 5], stage[k, q + 6], stage[k, q + 7], stage[k, q + 8],
-                stage[k, q + 9], stage[k, q + 10], stage[k, q + 11], stage[k, q + 12],
-                stage[k, _M_RED], stage[k, _P_C], dt, params, flags)
+            if stage[_FORMED, k] != 0.0:
+                hf[p, P_PREV] = stage[_P, k]  # Delta P = 0 at formation
+            nx, ny, nz = stage[_NX, k], stage[_NY, k], stage[_NZ, k]
+            if stage[_PEELING, k] != 0.0:
+                # what contact_finish writes for it: u, T*, T** and the branch do not change
+                hf[p, FT_X] = stage[_FS_X, k]
+                hf[p, FT_Y] = stage[_FS_Y, k]
+                hf[p, FT_Z] = stage[_FS_Z, k]
+                hf[p, P_PREV] = stage[_P, k]
+                hi[p, SLIDING] = 0
+                fx, fy, fz = stage[_FI_X, k], stage[_FI_Y, k], stage[_FI_Z, k]
+                tx, ty, tz = stage[_FTI_X, k], stage[_FTI_Y, k], stage[_FTI_Z, k]
+            else:
+                fx, fy, fz, tx, ty, tz, p_el = contact_finish(
+                    hf, hi, p, nx, ny, nz, stage[_P, k], stage[_F_DN, k], stage[_VT_X, k], stage[_VT_Y, k],
+                    stage[_VT_Z, k], stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k], stage[_UR_X, k],
+                    stage[_UR_Y, k], stage[_UR_Z, k], stage[_RADICAND, k], stage[_A_T, k],
+                    stage[_M_RED, k], stage[_P_C, k], dt, params, flags)
             # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
             cx = ny * tz - nz * ty
             cy = nz * tx - nx * tz
             cz = nx * ty - ny * tx
-            li, lj = stage[k, _ARM_I], stage[k, _ARM_J]
+            li, lj = stage[_ARM_I, k], stage[_ARM_J, k]
             terms[p, FORCE] = fx
             terms[p, FORCE + 1] = fy
             terms[p, FORCE + 2] = fz

@@ -4,23 +4,22 @@ import math
 
 from numba import njit
 
-from ..._jit import JIT
+from ..._jit import INLINE
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def normal_damping_force(damping, reduced_mass, normal_stiffness, overlap_rate):
     """F_d^n = 2 beta sqrt(m* max(k_n, 0)) dalpha/dt [N], added to P (Eq. 9).
 
     Off where k_n < 0 (beyond maximum tension); never |k_n|, which diverges at tear-off.
     """
-    if normal_stiffness <= 0.0:
-        return 0.0
-    return 2.0 * damping * math.sqrt(reduced_mass * normal_stiffness) * overlap_rate
+    # computed for every contact and selected (vectorises); max() keeps the square root real where unused
+    force = 2.0 * damping * math.sqrt(max(reduced_mass * normal_stiffness, 0.0)) * overlap_rate
+    return 0.0 if normal_stiffness <= 0.0 else force
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def tangential_damping_coefficient(damping, reduced_mass, tangential_stiffness):
     """c_t = 2 beta sqrt(m* k_t) [N s/m]; F_d^t = -c_t v_t (Eq. 10), k_t = 8 G* a theta."""
-    if tangential_stiffness <= 0.0:
-        return 0.0
-    return 2.0 * damping * math.sqrt(reduced_mass * tangential_stiffness)
+    coefficient = 2.0 * damping * math.sqrt(max(reduced_mass * tangential_stiffness, 0.0))
+    return 0.0 if tangential_stiffness <= 0.0 else coefficient  # a select, as above

@@ -193,6 +193,43 @@ def invert_jkr(hf, row, overlap, reduced_radius, a0):
 
 
 @njit(**INLINE)
+def jkr_state(t, p_c, a0, effective_modulus):
+    """(a [m], P [N], k_n = dP/dalpha [N/m]) of an adhesive contact from t = sqrt(a/a0) (SPEC 3)."""
+    a = a0 * t * t
+    p = jkr_force_from_root(t, p_c)
+    x = t * t * t
+    return a, p, 2.0 * effective_modulus * a * (6.0 * x - 3.0) / (6.0 * x - 1.0)
+
+
+@njit(**INLINE)
+def hertz_state(overlap, reduced_radius, effective_modulus):
+    """(a [m], P [N], k_n [N/m]) of a non-adhesive contact (SPEC 3)."""
+    a = hertz_contact_radius(overlap, reduced_radius)
+    return a, hertz_normal_force(overlap, reduced_radius, effective_modulus), 2.0 * effective_modulus * a
+
+
+@njit(**INLINE)
+def prepare_from_state(a, p, k_n, overlap, nx, ny, nz, vcx, vcy, vcz, fx, fy, fz, ux, uy, uz, peeled,
+                       reduced_radius, reduced_mass, p_c, max_tension_overlap, params, flags):
+    """Normal dashpot and `tangential_prepare` of a contact in the normal state (a, P, k_n) (SPEC 4-5).
+
+    Takes the history values (F_t, u, peeled) and returns values only, with no
+    branch (selects), so that the pair loop's pass over a block vectorises.
+    Returns `contact_prepare`'s tuple.
+    """
+    e_star = params.effective_modulus
+    k_damp = k_n if flags.normal_damping_stiffness == 0 else 2.0 * e_star * a
+    # relative velocity split (SPEC 1)
+    vn = vcx * nx + vcy * ny + vcz * nz
+    vtx, vty, vtz = vcx - vn * nx, vcy - vn * ny, vcz - vn * nz
+    f_dn = normal_damping_force(params.damping, reduced_mass, k_damp, vn)
+    fx, fy, fz, ux, uy, uz, radicand, a_t = tangential_prepare(
+        fx, fy, fz, ux, uy, uz, peeled, nx, ny, nz, p, p_c, reduced_radius, e_star,
+        params.effective_shear_modulus, overlap >= max_tension_overlap)
+    return p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t
+
+
+@njit(**INLINE)
 def contact_prepare(hf, hi, row, formed, overlap, nx, ny, nz, vcx, vcy, vcz,
                     reduced_radius, reduced_mass, p_c, a0, max_tension_overlap, params, flags):
     """Normal force, normal dashpot and `tangential_prepare` of a contact in contact (SPEC 3-5).
@@ -202,30 +239,15 @@ def contact_prepare(hf, hi, row, formed, overlap, nx, ny, nz, vcx, vcy, vcz,
     the peeling radicand [N^2], the tangential contact radius [m]) for
     `contact_finish`.
     """
-    e_star = params.effective_modulus
     if p_c > 0.0:
-        t = hf[row, JKR_ROOT]
-        a = a0 * t * t
-        p = jkr_force_from_root(t, p_c)
-        x = t * t * t
-        k_n = 2.0 * e_star * a * (6.0 * x - 3.0) / (6.0 * x - 1.0)
+        a, p, k_n = jkr_state(hf[row, JKR_ROOT], p_c, a0, params.effective_modulus)
     else:
-        a = hertz_contact_radius(overlap, reduced_radius)
-        p = hertz_normal_force(overlap, reduced_radius, e_star)
-        k_n = 2.0 * e_star * a
+        a, p, k_n = hertz_state(overlap, reduced_radius, params.effective_modulus)
     if formed:
         hf[row, P_PREV] = p  # Delta P = 0 at formation
-    k_damp = k_n if flags.normal_damping_stiffness == 0 else 2.0 * e_star * a
-
-    # relative velocity split (SPEC 1)
-    vn = vcx * nx + vcy * ny + vcz * nz
-    vtx, vty, vtz = vcx - vn * nx, vcy - vn * ny, vcz - vn * nz
-    f_dn = normal_damping_force(params.damping, reduced_mass, k_damp, vn)
-    outer = overlap >= max_tension_overlap
-    fx, fy, fz, ux, uy, uz, radicand, a_t = tangential_prepare(
-        hf[row, FT_X], hf[row, FT_Y], hf[row, FT_Z], hf[row, U_X], hf[row, U_Y], hf[row, U_Z],
-        hi[row, PEELED] != 0, nx, ny, nz, p, p_c, reduced_radius, e_star, params.effective_shear_modulus, outer)
-    return p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t
+    return prepare_from_state(a, p, k_n, overlap, nx, ny, nz, vcx, vcy, vcz, hf[row, FT_X], hf[row, FT_Y],
+                              hf[row, FT_Z], hf[row, U_X], hf[row, U_Y], hf[row, U_Z], hi[row, PEELED] != 0,
+                              reduced_radius, reduced_mass, p_c, max_tension_overlap, params, flags)
 
 
 @njit(**INLINE)
@@ -249,15 +271,23 @@ def contact_finish(hf, hi, row, nx, ny, nz, p, f_dn, vtx, vty, vtz, fx, fy, fz, 
     hi[row, PEELED] = 1 if peeled else 0
     hi[row, SLIDING] = 1 if sliding else 0
 
-    # tangential damping after the sliding limit, not while sliding (SPEC 5)
+    return damped_contact_force(nx, ny, nz, p, f_dn, ftx, fty, ftz, vtx, vty, vtz, k_t, sliding,
+                                reduced_mass, params.damping) + (p,)
+
+
+@njit(**INLINE)
+def damped_contact_force(nx, ny, nz, p, f_dn, ftx, fty, ftz, vtx, vty, vtz, k_t, sliding, reduced_mass, damping):
+    """(force on i [N] (3), whole tangential force [N] (3)) from P, the normal dashpot and the spring F_t.
+
+    Tangential damping acts after the sliding limit, not while sliding (SPEC 5).
+    """
     if not sliding:
-        c_t = tangential_damping_coefficient(params.damping, reduced_mass, k_t)
+        c_t = tangential_damping_coefficient(damping, reduced_mass, k_t)
         ftx -= c_t * vtx
         fty -= c_t * vty
         ftz -= c_t * vtz
-
     fn = p + f_dn
-    return (-fn * nx + ftx, -fn * ny + fty, -fn * nz + ftz, ftx, fty, ftz, p)
+    return (-fn * nx + ftx, -fn * ny + fty, -fn * nz + ftz, ftx, fty, ftz)
 
 
 @njit(**INLINE)

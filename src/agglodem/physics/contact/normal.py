@@ -11,7 +11,7 @@ import numpy as np
 
 from numba import njit
 
-from ..._jit import JIT
+from ..._jit import INLINE, JIT
 
 #: a/a0 at tear-off, 6^(-2/3); t = sqrt(a/a0) there is 6^(-1/3).
 TEAR_OFF_T = 6.0 ** (-1.0 / 3.0)
@@ -123,7 +123,7 @@ def jkr_contact_radius(overlap, zero_load_radius, reduced_radius):
     return a0 * t * t
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def jkr_force_from_root(t, pull_off):
     """P = 4 P_c (t^6 - t^3) [N] with t = sqrt(a/a0) (SPEC 3)."""
     t3 = t * t * t

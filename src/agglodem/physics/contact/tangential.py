@@ -20,16 +20,21 @@ SLIDING_CRITERION_SWITCH = -0.3
 
 @njit(**INLINE)
 def rotate_onto_plane(vx, vy, vz, nx, ny, nz):
-    """Project v onto the plane normal to the unit vector n, keeping |v| (SPEC 4)."""
+    """Project v onto the plane normal to the unit vector n, keeping |v| (SPEC 4).
+
+    Selects, not branches (see `tangential_prepare`): v itself where it is already
+    in the plane (v . n = 0, also v = 0), zero where v is along n.
+    """
     vn = vx * nx + vy * ny + vz * nz
-    if vn == 0.0:
-        return vx, vy, vz  # already in the plane (and v = 0)
     px, py, pz = vx - vn * nx, vy - vn * ny, vz - vn * nz
     new_sq = px * px + py * py + pz * pz
-    if new_sq == 0.0:
-        return 0.0, 0.0, 0.0
-    scale = math.sqrt((vx * vx + vy * vy + vz * vz) / new_sq)
-    return px * scale, py * scale, pz * scale
+    # the denominator is guarded so that no lane divides by zero (selected away where new_sq = 0)
+    scale = math.sqrt((vx * vx + vy * vy + vz * vz) / (new_sq if new_sq != 0.0 else 1.0))
+    in_plane = vn == 0.0
+    along_n = new_sq == 0.0
+    return (vx if in_plane else (0.0 if along_n else px * scale),
+            vy if in_plane else (0.0 if along_n else py * scale),
+            vz if in_plane else (0.0 if along_n else pz * scale))
 
 
 @njit(**INLINE)
@@ -42,15 +47,26 @@ def peeling_radicand(normal_force, pull_off, tangential_force_sq, effective_modu
 
 
 @njit(**INLINE)
-def peeling_contact_radius(normal_force, pull_off, radicand, reduced_radius, effective_modulus, outer_branch):
-    """Contact radius during peeling, Eq. 5 [m].
+def peeling_load(normal_force, pull_off, radicand, outer_branch):
+    """P + 2P_c +- sqrt(radicand), at least 0 [N]: the load whose a^3 = 3R*/(4E*) x load is Eq. 5.
 
-    a^3 = 3R*/(4E*) [P + 2P_c +- sqrt(radicand)], "+" while alpha >= -0.48075 alpha_F
-    (`outer_branch`), "-" beyond. With F_t = 0 it is the JKR radius of SPEC 3.
+    "+" while alpha >= -0.48075 alpha_F (`outer_branch`), "-" beyond.
     """
-    root = math.sqrt(radicand)
-    bracket = normal_force + 2.0 * pull_off + (root if outer_branch else -root)
-    return cube_root(0.75 * reduced_radius * max(bracket, 0.0) / effective_modulus)
+    root = math.sqrt(max(radicand, 0.0))  # radicand <= 0 (no peeling) is computed, then not used
+    return max(normal_force + 2.0 * pull_off + (root if outer_branch else -root), 0.0)
+
+
+@njit(**INLINE)
+def radius_from_load(load, reduced_radius, effective_modulus):
+    """a = (3R*/(4E*) load)^(1/3) [m]: Eq. 5 with `peeling_load`, Eq. 6 with P_e."""
+    return cube_root(0.75 * reduced_radius * load / effective_modulus)
+
+
+@njit(**INLINE)
+def peeling_contact_radius(normal_force, pull_off, radicand, reduced_radius, effective_modulus, outer_branch):
+    """Contact radius during peeling, Eq. 5 [m]. With F_t = 0 it is the JKR radius of SPEC 3."""
+    return radius_from_load(peeling_load(normal_force, pull_off, radicand, outer_branch), reduced_radius,
+                            effective_modulus)
 
 
 @njit(**INLINE)
@@ -109,26 +125,41 @@ def tangential_prepare(fx, fy, fz, ux, uy, uz, peeled, nx, ny, nz, normal_force,
     the radicand of Eq. 5 and, while it is positive, the peeling contact radius;
     otherwise the Mindlin radius of Eq. 6 (where P_e > 0). Split from
     `tangential_advance` so that the force loop can run this for a block of
-    contacts first: its square and cube roots then overlap across contacts.
+    contacts in one loop, which LLVM vectorises: every case is computed with the
+    same operations as a branch would, and the right one selected (one cube root).
 
     Returns (fx, fy, fz, ux, uy, uz, radicand [N^2], a [m]); radicand 0 after
     peeling, a 0 where no radius is needed.
     """
     fx, fy, fz = rotate_onto_plane(fx, fy, fz, nx, ny, nz)
+    rux, ruy, ruz = rotate_onto_plane(ux, uy, uz, nx, ny, nz)
     if peeled:  # u is used only after peeling
-        ux, uy, uz = rotate_onto_plane(ux, uy, uz, nx, ny, nz)
+        ux, uy, uz = rux, ruy, ruz
     p = normal_force
-    radicand = 0.0
-    if not peeled:
-        radicand = peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
-                                    effective_shear_modulus)
-        if radicand > 0.0:
-            a = peeling_contact_radius(p, pull_off, radicand, reduced_radius, effective_modulus, outer_branch)
-            return fx, fy, fz, ux, uy, uz, radicand, a
-    # after peeling, or peeling completes before this step's increment (radicand <= 0)
+    radicand = 0.0 if peeled else peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz,
+                                                   effective_modulus, effective_shear_modulus)
+    peeling = radicand > 0.0
+    # after peeling, or if peeling completes before this step's increment (radicand <= 0): Eq. 6
     p_e = p + 2.0 * pull_off
-    a = cube_root(0.75 * reduced_radius * p_e / effective_modulus) if p_e > 0.0 else 0.0  # Eq. 6
-    return fx, fy, fz, ux, uy, uz, radicand, a
+    a = radius_from_load(peeling_load(p, pull_off, radicand, outer_branch) if peeling else p_e,
+                         reduced_radius, effective_modulus)
+    return fx, fy, fz, ux, uy, uz, radicand, (a if peeling or p_e > 0.0 else 0.0)
+
+
+@njit(**INLINE)
+def peeling_increment(fx, fy, fz, a, dx, dy, dz, normal_force, pull_off, effective_modulus,
+                      effective_shear_modulus):
+    """One step of the spring while peeling: (F_t [N] (3), the new radicand of Eq. 5 [N^2], k_t [N/m]).
+
+    k_t = 8 G* a (Eq. 4 with theta = 1); F_t -= k_t Delta delta. No branch: the force
+    loop runs it for a whole block at once (integrate/stepper.py).
+    """
+    k_t = 8.0 * effective_shear_modulus * a
+    fx -= k_t * dx
+    fy -= k_t * dy
+    fz -= k_t * dz
+    return fx, fy, fz, peeling_radicand(normal_force, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
+                                        effective_shear_modulus), k_t
 
 
 @njit(**INLINE)
@@ -145,12 +176,8 @@ def tangential_advance(
 
     if not peeled:
         if radicand > 0.0:
-            k_t = 8.0 * effective_shear_modulus * a  # Eq. 4, theta = 1 while peeling
-            fx -= k_t * dx
-            fy -= k_t * dy
-            fz -= k_t * dz
-            radicand = peeling_radicand(p, pull_off, fx * fx + fy * fy + fz * fz, effective_modulus,
-                                        effective_shear_modulus)
+            fx, fy, fz, radicand, k_t = peeling_increment(fx, fy, fz, a, dx, dy, dz, p, pull_off,
+                                                          effective_modulus, effective_shear_modulus)
             if radicand <= 0.0:
                 peeled = True  # the limit below applies at the step peeling completes
                 branch = LOAD
