@@ -7,7 +7,7 @@ import pytest
 from numba import njit
 
 from agglodem.integrate import stepper
-from agglodem.physics.contact.model import ContactOptions, apply_contact, contact_constants, lever_arm
+from agglodem.physics.contact.model import ContactOptions, apply_contact, lever_arm
 from agglodem.physics.materials import Material, effective_modulus
 from agglodem.simulation import Simulation
 from agglodem.state.contacts import (BONDED, BRANCH, FT_X, JKR_ROOT, N_FLOAT, N_INT, P_PREV, PEELED, T_2STAR,
@@ -30,25 +30,12 @@ def _one_call_per_contact(positions, velocities, omegas, radii, masses, active, 
         overlap = radii[i] + radii[j] - dist
         if hi[p, BONDED] == 0 and overlap < 0.0:
             continue
-        if consts.uniform:
-            r_red, m_red = consts.reduced_radius, consts.reduced_mass
-            p_c, a0, brk, mxt = (consts.pull_off, consts.zero_load_radius, consts.break_overlap,
-                                 consts.max_tension_overlap)
-        else:
-            r_red = radii[i] * radii[j] / (radii[i] + radii[j])
-            m_red = masses[i] * masses[j] / (masses[i] + masses[j])
-            p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
-                                                  params.effective_modulus, flags)
+        r_red, m_red, p_c, a0, brk, mxt = stepper.pair_constants(i, j, radii, masses, params, flags, consts)
         inv = 1.0 / dist
         nx, ny, nz = dx * inv, dy * inv, dz * inv
         li = lever_arm(radii[i], overlap, flags.torque_arm)
         lj = lever_arm(radii[j], overlap, flags.torque_arm)
-        wx = li * omegas[i, 0] + lj * omegas[j, 0]
-        wy = li * omegas[i, 1] + lj * omegas[j, 1]
-        wz = li * omegas[i, 2] + lj * omegas[j, 2]
-        vcx = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
-        vcy = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
-        vcz = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
+        vcx, vcy, vcz = stepper.contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas)
         fx, fy, fz, tx, ty, tz, _ = apply_contact(hf, hi, p, overlap, nx, ny, nz, vcx, vcy, vcz, r_red, m_red,
                                                   p_c, a0, brk, mxt, dt, params, flags)
         cx, cy, cz = ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx

@@ -22,7 +22,7 @@ from numba import njit, prange
 from .._jit import INLINE, JIT, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
 from ..physics.contact.model import (apply_contact, begin_contact, contact_constants, contact_finish,
-                                     damped_contact_force, hertz_state, invert_jkr, jkr_state, lever_arm,
+                                     damped_contact_force, invert_jkr, jkr_state, lever_arm, normal_state,
                                      prepare_from_state)
 from ..physics.contact.tangential import peeling_increment
 from ..state.contacts import BONDED, FT_X, FT_Y, FT_Z, JKR_ROOT, P_PREV, PEELED, SLIDING, U_X, U_Y, U_Z
@@ -182,6 +182,30 @@ _N_STAGE = _PREPARED + 23
 
 
 @njit(**INLINE)
+def pair_constants(i, j, radii, masses, params, flags, consts):
+    """(R* [m], m* [kg], P_c [N], a0 [m], break and maximum-tension overlaps [m]) of the pair i, j."""
+    if consts.uniform:
+        return (consts.reduced_radius, consts.reduced_mass, consts.pull_off, consts.zero_load_radius,
+                consts.break_overlap, consts.max_tension_overlap)
+    r_red = radii[i] * radii[j] / (radii[i] + radii[j])
+    m_red = masses[i] * masses[j] / (masses[i] + masses[j])
+    p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
+                                          params.effective_modulus, flags)
+    return r_red, m_red, p_c, a0, brk, mxt
+
+
+@njit(**INLINE)
+def contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas):
+    """Relative velocity of i at the contact [m/s]: v_c = v_i - v_j + (l_i w_i + l_j w_j) x n (SPEC 1)."""
+    wx = li * omegas[i, 0] + lj * omegas[j, 0]
+    wy = li * omegas[i, 1] + lj * omegas[j, 1]
+    wz = li * omegas[i, 2] + lj * omegas[j, 2]
+    return (velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny,
+            velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz,
+            velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx)
+
+
+@njit(**INLINE)
 def _no_force(p, terms):
     for c in range(N_PAIR_TERMS):
         terms[p, c] = 0.0
@@ -277,15 +301,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             if hi[p, BONDED] == 0 and overlap < 0.0:
                 _no_force(p, terms)  # no contact, no history
                 continue
-            if consts.uniform:
-                r_red, m_red = consts.reduced_radius, consts.reduced_mass
-                p_c, a0, brk, mxt = (consts.pull_off, consts.zero_load_radius, consts.break_overlap,
-                                     consts.max_tension_overlap)
-            else:
-                r_red = radii[i] * radii[j] / (radii[i] + radii[j])
-                m_red = masses[i] * masses[j] / (masses[i] + masses[j])
-                p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
-                                                      params.effective_modulus, flags)
+            r_red, m_red, p_c, a0, brk, mxt = pair_constants(i, j, radii, masses, params, flags, consts)
             in_contact, formed = begin_contact(hf, hi, p, overlap, p_c, brk)
             if not in_contact:
                 _no_force(p, terms)
@@ -294,17 +310,12 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             nx, ny, nz = dx * inv, dy * inv, dz * inv
             li = lever_arm(radii[i], overlap, flags.torque_arm)
             lj = lever_arm(radii[j], overlap, flags.torque_arm)
-            # v_c = v_i - v_j + (l_i w_i + l_j w_j) x n
-            wx = li * omegas[i, 0] + lj * omegas[j, 0]
-            wy = li * omegas[i, 1] + lj * omegas[j, 1]
-            wz = li * omegas[i, 2] + lj * omegas[j, 2]
             stage[_OVERLAP, m] = overlap
             stage[_NX, m] = nx
             stage[_NY, m] = ny
             stage[_NZ, m] = nz
-            stage[_VCX, m] = velocities[i, 0] - velocities[j, 0] + wy * nz - wz * ny
-            stage[_VCY, m] = velocities[i, 1] - velocities[j, 1] + wz * nx - wx * nz
-            stage[_VCZ, m] = velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx
+            stage[_VCX, m], stage[_VCY, m], stage[_VCZ, m] = contact_velocity(i, j, nx, ny, nz, li, lj,
+                                                                              velocities, omegas)
             stage[_ARM_I, m] = li
             stage[_ARM_J, m] = lj
             stage[_FORMED, m] = 1.0 if formed else 0.0
@@ -332,11 +343,9 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                 a, p_el, k_n = jkr_state(stage[_ROOT, k], stage[_P_C, k], stage[_A0, k], e_star)
                 _prepare_into(stage, k, a, p_el, k_n, params, flags)
         else:
-            for k in range(m):
-                if stage[_P_C, k] > 0.0:
-                    a, p_el, k_n = jkr_state(stage[_ROOT, k], stage[_P_C, k], stage[_A0, k], e_star)
-                else:
-                    a, p_el, k_n = hertz_state(stage[_OVERLAP, k], stage[_R_RED, k], e_star)
+            for k in range(m):  # some non-adhesive contact (Hertz): scalar
+                a, p_el, k_n = normal_state(stage[_ROOT, k], stage[_OVERLAP, k], stage[_R_RED, k],
+                                            stage[_P_C, k], stage[_A0, k], e_star)
                 _prepare_into(stage, k, a, p_el, k_n, params, flags)
         # The step of a contact that keeps peeling (most bonds), vectorised; `contact_finish`
         # (the Mindlin-Deresiewicz branches, sliding, the end of peeling) for the others.

@@ -209,6 +209,14 @@ def hertz_state(overlap, reduced_radius, effective_modulus):
 
 
 @njit(**INLINE)
+def normal_state(t, overlap, reduced_radius, p_c, a0, effective_modulus):
+    """`jkr_state` from the root t for an adhesive contact (P_c > 0), else `hertz_state` from alpha."""
+    if p_c > 0.0:
+        return jkr_state(t, p_c, a0, effective_modulus)
+    return hertz_state(overlap, reduced_radius, effective_modulus)
+
+
+@njit(**INLINE)
 def prepare_from_state(a, p, k_n, overlap, nx, ny, nz, vcx, vcy, vcz, fx, fy, fz, ux, uy, uz, peeled,
                        reduced_radius, reduced_mass, p_c, max_tension_overlap, params, flags):
     """Normal dashpot and `tangential_prepare` of a contact in the normal state (a, P, k_n) (SPEC 4-5).
@@ -239,10 +247,7 @@ def contact_prepare(hf, hi, row, formed, overlap, nx, ny, nz, vcx, vcy, vcz,
     the peeling radicand [N^2], the tangential contact radius [m]) for
     `contact_finish`.
     """
-    if p_c > 0.0:
-        a, p, k_n = jkr_state(hf[row, JKR_ROOT], p_c, a0, params.effective_modulus)
-    else:
-        a, p, k_n = hertz_state(overlap, reduced_radius, params.effective_modulus)
+    a, p, k_n = normal_state(hf[row, JKR_ROOT], overlap, reduced_radius, p_c, a0, params.effective_modulus)
     if formed:
         hf[row, P_PREV] = p  # Delta P = 0 at formation
     return prepare_from_state(a, p, k_n, overlap, nx, ny, nz, vcx, vcy, vcz, hf[row, FT_X], hf[row, FT_Y],
