@@ -51,6 +51,24 @@ def test_merge_keeps_a_bonded_pair_beyond_the_skin_and_drops_stale_pairs():
     assert dropped == 2  # break events of the dropped row are handed back for the total
 
 
+def test_merge_counts_the_breaks_of_every_dropped_row_and_starts_new_pairs_without_history():
+    n = 5
+    # old rows: kept (bonded), dropped before a kept key, carried as a candidate, dropped at the end
+    old_i, old_j = np.array([0, 0, 1, 3]), np.array([1, 2, 2, 4])
+    hf = np.full((4, N_FLOAT), 7.0)
+    hi = np.zeros((4, N_INT), dtype=np.int64)
+    hi[0, BONDED] = 1
+    hi[1, BREAKS] = 1
+    hi[2, BREAKS] = 5
+    hi[3, BREAKS] = 3
+    new_i, new_j = np.array([1, 1, 2]), np.array([2, 3, 4])
+    pi, pj, hf2, hi2, dropped = merge_history(n, new_i, new_j, old_i, old_j, hf, hi)
+    assert list(zip(pi, pj)) == [(0, 1), (1, 2), (1, 3), (2, 4)]
+    assert np.all(hf2[:2] == 7.0) and hi2[0, BONDED] == 1 and hi2[1, BREAKS] == 5
+    assert np.all(hf2[2:] == 0.0) and np.all(hi2[2:] == 0)  # new pairs: no history
+    assert dropped == 1 + 3
+
+
 def test_pair_index_lists_each_particles_pairs_in_ascending_order():
     pi, pj = np.array([0, 0, 1, 2]), np.array([1, 3, 3, 3])
     start, entries = particle_pair_index(4, pi, pj)

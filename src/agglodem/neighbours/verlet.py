@@ -222,8 +222,10 @@ def merge_history(n_particles, new_i, new_j, old_i, old_j, old_hf, old_hi):
     keep_old = np.zeros(n_old, dtype=np.bool_)
     for r in range(n_old):
         keep_old[r] = old_hi[r, BONDED] != 0
-    # merge two sorted key lists
+    # merge two sorted key lists; i and j are carried along, not divided out of the keys
     out_keys = np.empty(n_new + n_old, dtype=np.int64)
+    out_i = np.empty(n_new + n_old, dtype=np.int64)
+    out_j = np.empty(n_new + n_old, dtype=np.int64)
     a = 0
     b = 0
     m = 0
@@ -232,36 +234,43 @@ def merge_history(n_particles, new_i, new_j, old_i, old_j, old_hf, old_hi):
             b += 1
             continue
         if b >= n_old or (a < n_new and new_keys[a] < old_keys[b]):
-            key = new_keys[a]
+            key, i, j = new_keys[a], new_i[a], new_j[a]
             a += 1
         elif a >= n_new or old_keys[b] < new_keys[a]:
-            key = old_keys[b]
+            key, i, j = old_keys[b], old_i[b], old_j[b]
             b += 1
         else:
-            key = new_keys[a]
+            key, i, j = new_keys[a], new_i[a], new_j[a]
             a += 1
             b += 1
         out_keys[m] = key
+        out_i[m] = i
+        out_j[m] = j
         m += 1
-    out_keys = out_keys[:m]
-    hf = np.zeros((m, N_FLOAT))
-    hi = np.zeros((m, N_INT), dtype=np.int64)
-    carried = np.zeros(n_old, dtype=np.bool_)
+    # both key lists are sorted: one pass carries each kept row over and counts the break
+    # events of the old rows left out; each row is written once (no zero fill first)
+    hf = np.empty((m, N_FLOAT))
+    hi = np.empty((m, N_INT), dtype=np.int64)
+    dropped = 0
     s = 0
-    for r in range(m):  # both key lists are sorted: one pass
+    for r in range(m):
         while s < n_old and old_keys[s] < out_keys[r]:
+            dropped += old_hi[s, BREAKS]
             s += 1
         if s < n_old and old_keys[s] == out_keys[r]:
             for col in range(N_FLOAT):
                 hf[r, col] = old_hf[s, col]
             for col in range(N_INT):
                 hi[r, col] = old_hi[s, col]
-            carried[s] = True
-    dropped = 0
-    for s in range(n_old):
-        if not carried[s]:
-            dropped += old_hi[s, BREAKS]
-    return out_keys // n_particles, out_keys % n_particles, hf, hi, dropped
+            s += 1
+        else:
+            for col in range(N_FLOAT):
+                hf[r, col] = 0.0
+            for col in range(N_INT):
+                hi[r, col] = 0
+    for s in range(s, n_old):
+        dropped += old_hi[s, BREAKS]
+    return out_i[:m], out_j[:m], hf, hi, dropped
 
 
 @njit(**JIT)
