@@ -45,7 +45,7 @@ def _one_call_per_contact(positions, velocities, omegas, radii, masses, active, 
     return terms
 
 
-def _dimers(n_pairs, gamma, polydisperse, options, seed):
+def _dimers(n_pairs, gamma, polydisperse, options, seed, peeled_fraction=0.4):
     """Separate dimers whose contacts span every state of SPEC 3-4: compressed and stretched
     bonds (some past breaking), new contacts, peeling and post-peeling on each branch, tangential
     forces from small to beyond the sliding limit, random slips and spins."""
@@ -73,7 +73,7 @@ def _dimers(n_pairs, gamma, polydisperse, options, seed):
     hf = np.zeros((n_pairs, N_FLOAT))
     hi = np.zeros((n_pairs, N_INT), dtype=np.int64)
     hi[:, BONDED] = rng.random(n_pairs) < 0.85
-    hi[:, PEELED] = rng.random(n_pairs) < 0.4
+    hi[:, PEELED] = rng.random(n_pairs) < peeled_fraction
     hi[:, BRANCH] = rng.integers(0, 3, n_pairs)
     ft = rng.normal(size=(n_pairs, 3)) * (p_c * rng.uniform(0.0, 1.5, n_pairs))[:, None]
     ft[rng.random(n_pairs) < 0.05] = 0.0
@@ -92,18 +92,23 @@ def _dimers(n_pairs, gamma, polydisperse, options, seed):
     return (x, v, w, r, masses, active, pair_i, pair_j, hf, hi), params, flags, sim._constants()
 
 
-@pytest.mark.parametrize("gamma, polydisperse, options", [
-    (0.02, False, ContactOptions()),
-    (1e-5, True, ContactOptions()),
-    (1.0, False, ContactOptions(continuous_sliding_limit=True, normal_damping_stiffness="hertz")),
+@pytest.mark.parametrize("gamma, polydisperse, options, peeled_fraction", [
+    (0.02, False, ContactOptions(), 0.4),
+    (1e-5, True, ContactOptions(), 0.4),
+    (1.0, False, ContactOptions(continuous_sliding_limit=True, normal_damping_stiffness="hertz"), 0.4),
     (0.02, True, ContactOptions(slide_during_peeling=True, bond_break="max_tension", torque_arm="radius",
-                                pull_off_radius="particle")),
-    (0.0, False, ContactOptions()),  # Hertz: no adhesion, the pair loop's scalar path
+                                pull_off_radius="particle"), 0.4),
+    (0.0, False, ContactOptions(), 0.4),  # Hertz: no adhesion, the pair loop's scalar path
+    # most bonds past peeling: blocks take the vectorised Mindlin-Deresiewicz step
+    (0.02, False, ContactOptions(), 0.9),
+    (1e-5, True, ContactOptions(continuous_sliding_limit=True), 0.9),
+    (1.0, True, ContactOptions(slide_during_peeling=True, normal_damping_stiffness="hertz"), 0.9),
 ])
-def test_pair_loop_equals_one_apply_contact_per_contact_bit_for_bit(gamma, polydisperse, options):
+def test_pair_loop_equals_one_apply_contact_per_contact_bit_for_bit(gamma, polydisperse, options, peeled_fraction):
     # 1000 contacts: several blocks, every pass and both of its paths; the loop must give the
     # same bits as the unsplit contact law (summation and operation order are the same).
-    state, params, flags, consts = _dimers(1000, gamma, polydisperse, options, seed=11)
+    state, params, flags, consts = _dimers(1000, gamma, polydisperse, options, seed=11,
+                                           peeled_fraction=peeled_fraction)
     x, v, w, r, m, active, pi, pj, hf, hi = state
     hf_ref, hi_ref = hf.copy(), hi.copy()
     dt = 1e-9

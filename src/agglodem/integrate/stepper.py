@@ -24,8 +24,10 @@ from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_in
 from ..physics.contact.model import (apply_contact, begin_contact, contact_constants, contact_finish,
                                      damped_contact_force, invert_jkr, jkr_state, lever_arm, normal_state,
                                      prepare_from_state)
-from ..physics.contact.tangential import peeling_increment
-from ..state.contacts import BONDED, FT_X, FT_Y, FT_Z, JKR_ROOT, P_PREV, PEELED, SLIDING, U_X, U_Y, U_Z
+from ..physics.contact.tangential import (cap_at_sliding_limit, mindlin_increment, peeling_increment,
+                                          sliding_limit_eq8, sliding_limit_needs_eq7)
+from ..state.contacts import (BONDED, BRANCH, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING, T_2STAR,
+                              T_STAR, U_X, U_Y, U_Z)
 
 STATUS_DONE = 0
 STATUS_NON_FINITE = 2
@@ -165,7 +167,7 @@ def _farthest_from(positions, ref_positions, active, cx, cy, cz):
 #: pair (one row read per neighbour, not three arrays): force on i [N], torque on i and on j [N m].
 FORCE, TORQUE_I, TORQUE_J = 0, 3, 6
 N_PAIR_TERMS = 9
-#: Pairs per block of the pair loop: a block's stage data (46 x 128 floats) stay in L1/L2.
+#: Pairs per block of the pair loop: a block's stage data (61 x 128 floats) stay in L1/L2.
 PAIR_BLOCK = 128
 # Rows of a block's stage data (one column per contact, so that a pass reads each quantity
 # contiguously and vectorises): geometry, the pair's constants, its history, ...
@@ -175,10 +177,16 @@ PAIR_BLOCK = 128
 _PREPARED = 23
 (_P, _F_DN, _VT_X, _VT_Y, _VT_Z, _FR_X, _FR_Y, _FR_Z, _UR_X, _UR_Y, _UR_Z, _RADICAND, _A_T) = range(
     _PREPARED, _PREPARED + 13)
-# ... and the step of a contact that keeps peeling (used where _PEELING is 1): spring F_t, force on i,
-# tangential force on i.
-(_PEELING, _FS_X, _FS_Y, _FS_Z, _FI_X, _FI_Y, _FI_Z, _FTI_X, _FTI_Y, _FTI_Z) = range(_PREPARED + 13, _PREPARED + 23)
-_N_STAGE = _PREPARED + 23
+# ... the tangential step where a vectorised pass took it (_STEP): spring F_t, force on i, tangential
+# force on i, and after peeling the new u, T*, T**, branch and sliding flag ...
+(_STEP, _FS_X, _FS_Y, _FS_Z, _FI_X, _FI_Y, _FI_Z, _FTI_X, _FTI_Y, _FTI_Z, _NEW_U_X, _NEW_U_Y, _NEW_U_Z,
+ _NEW_T_STAR, _NEW_T_2STAR, _NEW_BRANCH, _NEW_SLIDING) = range(_PREPARED + 13, _PREPARED + 30)
+# ... and the history that step reads (copied in only for the blocks that take it).
+(_T_STAR, _T_2STAR, _BRANCH, _P_PREV) = range(_PREPARED + 30, _PREPARED + 34)
+_N_STAGE = _PREPARED + 34
+# _STEP: the contact's tangential step is left to `contact_finish`, or was taken while peeling, or
+# after peeling (Mindlin-Deresiewicz with Eq. 8's sliding limit)
+_STEP_SCALAR, _STEP_PEELING, _STEP_MINDLIN = 0.0, 1.0, 2.0
 
 
 @njit(**INLINE)
@@ -238,8 +246,8 @@ def _prepare_into(stage, k, a, p, k_n, params, flags):
 def _peeling_step_into(stage, k, dt, params, flags):
     """`contact_finish` for contact k of a block if it is peeling and stays so through the step.
 
-    Sets `_PEELING` (1: this is its step; 0: `contact_finish` must run) and the
-    new spring force, force on i and tangential force. No branch: vectorises.
+    Sets `_STEP` (peeling: this is its step; scalar: `contact_finish` must run) and
+    the new spring force, force on i and tangential force. No branch: vectorises.
     """
     fx, fy, fz, radicand, k_t = peeling_increment(
         stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k], stage[_A_T, k], stage[_VT_X, k] * dt,
@@ -248,10 +256,16 @@ def _peeling_step_into(stage, k, dt, params, flags):
     # not yet peeled, peeling before and after the increment, and no sliding limit while peeling
     peeling = (stage[_PEELED, k] == 0.0 and stage[_RADICAND, k] > 0.0 and radicand > 0.0
                and not flags.slide_during_peeling)
+    _store_step(stage, k, _STEP_PEELING if peeling else _STEP_SCALAR, fx, fy, fz, k_t, False, params)
+
+
+@njit(**INLINE)
+def _store_step(stage, k, step, fx, fy, fz, k_t, sliding, params):
+    """Store a vectorised pass's step of contact k: `_STEP`, the spring F_t and the damped forces."""
     fix, fiy, fiz, ftx, fty, ftz = damped_contact_force(
         stage[_NX, k], stage[_NY, k], stage[_NZ, k], stage[_P, k], stage[_F_DN, k], fx, fy, fz,
-        stage[_VT_X, k], stage[_VT_Y, k], stage[_VT_Z, k], k_t, False, stage[_M_RED, k], params.damping)
-    stage[_PEELING, k] = 1.0 if peeling else 0.0
+        stage[_VT_X, k], stage[_VT_Y, k], stage[_VT_Z, k], k_t, sliding, stage[_M_RED, k], params.damping)
+    stage[_STEP, k] = step
     stage[_FS_X, k] = fx
     stage[_FS_Y, k] = fy
     stage[_FS_Z, k] = fz
@@ -263,18 +277,64 @@ def _peeling_step_into(stage, k, dt, params, flags):
     stage[_FTI_Z, k] = ftz
 
 
+@njit(**INLINE)
+def _tangential_step_into(stage, k, dt, params, flags):
+    """`contact_finish` for contact k of a block wherever no branch is needed, for blocks of peeled bonds.
+
+    Computes the step of a bond that keeps peeling and the Mindlin-Deresiewicz
+    step (after peeling, or once peeling is complete before the increment), and
+    keeps the one the contact takes: `_STEP` says which, or `_STEP_SCALAR` where
+    `contact_finish` must run (peeling ends during the step, sliding while
+    peeling, Eq. 7's limit, which needs a power). No branch: vectorises.
+    """
+    e_star, g_star, mu = params.effective_modulus, params.effective_shear_modulus, params.friction
+    p, p_c, a_t = stage[_P, k], stage[_P_C, k], stage[_A_T, k]
+    fx, fy, fz = stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k]
+    dx, dy, dz = stage[_VT_X, k] * dt, stage[_VT_Y, k] * dt, stage[_VT_Z, k] * dt
+    peeled = stage[_PEELED, k] != 0.0
+    # peeling that goes on through the step (no sliding limit)
+    pfx, pfy, pfz, radicand, pk_t = peeling_increment(fx, fy, fz, a_t, dx, dy, dz, p, p_c, e_star, g_star)
+    peeling = not peeled and stage[_RADICAND, k] > 0.0 and radicand > 0.0 and not flags.slide_during_peeling
+    # Mindlin-Deresiewicz after peeling, or from a new loading where peeling completed before the increment
+    mindlin = (peeled or not stage[_RADICAND, k] > 0.0) and not sliding_limit_needs_eq7(
+        p, p_c, flags.continuous_sliding_limit)
+    branch = stage[_BRANCH, k] if peeled else float(LOAD)
+    p_prev = stage[_P, k] if stage[_FORMED, k] != 0.0 else stage[_P_PREV, k]  # Delta P = 0 at formation
+    (mfx, mfy, mfz, ux, uy, uz, t_star, t_2star, m_branch, mk_t, released) = mindlin_increment(
+        fx, fy, fz, stage[_UR_X, k], stage[_UR_Y, k], stage[_UR_Z, k], stage[_T_STAR, k], stage[_T_2STAR, k],
+        branch, dx, dy, dz, p, p_prev, p_c, a_t, g_star, mu)
+    mfx, mfy, mfz, sliding = cap_at_sliding_limit(mfx, mfy, mfz, sliding_limit_eq8(p, p_c, mu))
+    # released (P_e <= 0): no spring force, no sliding, a new loading next time
+    sliding = sliding and not released and not peeling
+    m_branch = float(LOAD) if sliding or released else m_branch
+    fx = pfx if peeling else (0.0 if released else mfx)
+    fy = pfy if peeling else (0.0 if released else mfy)
+    fz = pfz if peeling else (0.0 if released else mfz)
+    k_t = pk_t if peeling else (0.0 if released else mk_t)
+    _store_step(stage, k, _STEP_PEELING if peeling else (_STEP_MINDLIN if mindlin else _STEP_SCALAR), fx, fy, fz,
+                k_t, sliding, params)
+    stage[_NEW_U_X, k] = ux
+    stage[_NEW_U_Y, k] = uy
+    stage[_NEW_U_Z, k] = uz
+    stage[_NEW_T_STAR, k] = t_star
+    stage[_NEW_T_2STAR, k] = t_2star
+    stage[_NEW_BRANCH, k] = m_branch
+    stage[_NEW_SLIDING, k] = 1.0 if sliding else 0.0
+
+
 @njit(**PJIT)
 def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 terms, dt, params, flags, consts):
     """Every listed pair writes its row of `terms`: force on i, torques on i and j [N, N m] (SPEC 1, 3-5).
 
-    Pairs are taken in blocks (prange over blocks), and each block in four
+    Pairs are taken in blocks (prange over blocks), and each block in five
     passes: geometry, bond bookkeeping and the history into the block's stage
-    data; the JKR inversion; normal state, dashpot and `tangential_prepare`;
-    `contact_finish`. The third pass has no branch and reads and writes the stage
-    data contiguously, so LLVM vectorises it (4 contacts per instruction); the
-    others are short loop bodies whose square roots, divisions and Newton steps
-    the CPU overlaps across contacts. Every contact sees the same operations in
+    data; the JKR inversion; normal state, dashpot and `tangential_prepare`; the
+    tangential step where it needs no branch; `contact_finish` for the rest, and
+    the write-back. The third and fourth passes have no branch and read and write
+    the stage data contiguously, so LLVM vectorises them (4 contacts per
+    instruction); the others are short loop bodies whose square roots, divisions
+    and Newton steps the CPU overlaps across contacts. Every contact sees the same operations in
     the same order as in `apply_contact`: results are bit for bit those of one
     call per contact. Updates the history rows; zeros for pairs out of contact.
     """
@@ -347,22 +407,46 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                 a, p_el, k_n = normal_state(stage[_ROOT, k], stage[_OVERLAP, k], stage[_R_RED, k],
                                             stage[_P_C, k], stage[_A0, k], e_star)
                 _prepare_into(stage, k, a, p_el, k_n, params, flags)
-        # The step of a contact that keeps peeling (most bonds), vectorised; `contact_finish`
-        # (the Mindlin-Deresiewicz branches, sliding, the end of peeling) for the others.
+        # The tangential step, vectorised: where most bonds of the block peel, for those that keep
+        # peeling; where most are past peeling (a broken-up agglomerate), also for the
+        # Mindlin-Deresiewicz step. `contact_finish` takes the rest.
+        n_peeled = 0
         for k in range(m):
-            _peeling_step_into(stage, k, dt, params, flags)
+            n_peeled += 1 if stage[_PEELED, k] != 0.0 else 0
+        if 2 * n_peeled < m:
+            for k in range(m):
+                _peeling_step_into(stage, k, dt, params, flags)
+        else:
+            for k in range(m):
+                p = rows[k]
+                stage[_T_STAR, k] = hf[p, T_STAR]
+                stage[_T_2STAR, k] = hf[p, T_2STAR]
+                stage[_BRANCH, k] = hi[p, BRANCH]
+                stage[_P_PREV, k] = hf[p, P_PREV]
+            for k in range(m):
+                _tangential_step_into(stage, k, dt, params, flags)
         for k in range(m):
             p = rows[k]
             if stage[_FORMED, k] != 0.0:
                 hf[p, P_PREV] = stage[_P, k]  # Delta P = 0 at formation
             nx, ny, nz = stage[_NX, k], stage[_NY, k], stage[_NZ, k]
-            if stage[_PEELING, k] != 0.0:
-                # what contact_finish writes for it: u, T*, T** and the branch do not change
+            step = stage[_STEP, k]
+            if step != _STEP_SCALAR:
+                # what contact_finish writes for it (while peeling, u, T*, T** and the branch do not change)
                 hf[p, FT_X] = stage[_FS_X, k]
                 hf[p, FT_Y] = stage[_FS_Y, k]
                 hf[p, FT_Z] = stage[_FS_Z, k]
                 hf[p, P_PREV] = stage[_P, k]
                 hi[p, SLIDING] = 0
+                if step == _STEP_MINDLIN:
+                    hf[p, U_X] = stage[_NEW_U_X, k]
+                    hf[p, U_Y] = stage[_NEW_U_Y, k]
+                    hf[p, U_Z] = stage[_NEW_U_Z, k]
+                    hf[p, T_STAR] = stage[_NEW_T_STAR, k]
+                    hf[p, T_2STAR] = stage[_NEW_T_2STAR, k]
+                    hi[p, BRANCH] = np.int64(stage[_NEW_BRANCH, k])
+                    hi[p, PEELED] = 1
+                    hi[p, SLIDING] = 1 if stage[_NEW_SLIDING, k] != 0.0 else 0
                 fx, fy, fz = stage[_FI_X, k], stage[_FI_Y, k], stage[_FI_Z, k]
                 tx, ty, tz = stage[_FTI_X, k], stage[_FTI_Y, k], stage[_FTI_Z, k]
             else:

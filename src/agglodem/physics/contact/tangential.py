@@ -86,34 +86,51 @@ def sliding_limit_eq7(normal_force, pull_off, friction):
 
 
 @njit(**INLINE)
+def sliding_limit_needs_eq7(normal_force, pull_off, continuous):
+    """Whether `sliding_limit` takes Eq. 7: adhesive, and P < -0.3 P_c or `continuous`."""
+    return pull_off != 0.0 and (continuous or not normal_force >= SLIDING_CRITERION_SWITCH * pull_off)
+
+
+@njit(**INLINE)
+def sliding_limit_eq8(normal_force, pull_off, friction):
+    """`sliding_limit` where Eq. 7 is not needed [N]: mu P without adhesion, Eq. 8 with. No branch."""
+    return friction * max(normal_force, 0.0) if pull_off == 0.0 else friction * (normal_force + 2.0 * pull_off)
+
+
+@njit(**INLINE)
 def sliding_limit(normal_force, pull_off, friction, continuous):
     """Sliding limit T_s [N] (SPEC 4 item 3).
 
     Non-adhesive contact (P_c = 0): mu P. Adhesive: Eq. 8, mu (P + 2P_c), for
     P >= -0.3 P_c and Eq. 7 below; with `continuous`, min(Eq. 7, Eq. 8).
     """
-    if pull_off == 0.0:
-        return friction * max(normal_force, 0.0)
-    eq8 = friction * (normal_force + 2.0 * pull_off)
-    if continuous:
-        return min(eq8, sliding_limit_eq7(normal_force, pull_off, friction))
-    if normal_force >= SLIDING_CRITERION_SWITCH * pull_off:
-        return eq8
-    return sliding_limit_eq7(normal_force, pull_off, friction)
+    if sliding_limit_needs_eq7(normal_force, pull_off, continuous):
+        eq7 = sliding_limit_eq7(normal_force, pull_off, friction)
+        return min(sliding_limit_eq8(normal_force, pull_off, friction), eq7) if continuous else eq7
+    return sliding_limit_eq8(normal_force, pull_off, friction)
+
+
+@njit(**INLINE)
+def cap_at_sliding_limit(fx, fy, fz, limit):
+    """F_t scaled down to |F_t| = T_s where it exceeds T_s [N]: (fx, fy, fz, sliding). No branch."""
+    fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
+    sliding = fmag > limit
+    scale = limit / (fmag if fmag > 0.0 else 1.0)  # guarded: used only where sliding (fmag > 0)
+    return (fx * scale if sliding else fx, fy * scale if sliding else fy, fz * scale if sliding else fz, sliding)
 
 
 @njit(**INLINE)
 def mindlin_theta(branch, tau, t_star, t_2star, mu_dp, mu_pe):
-    """theta = cbrt(clip(theta^3, 0, 1)) of the current branch (SPEC 4 item 2)."""
-    if mu_pe <= 0.0:
-        return 0.0
-    if branch == LOAD:
-        theta3 = 1.0 - (tau + mu_dp) / mu_pe
-    elif branch == UNLOAD:
-        theta3 = 1.0 - (t_star - tau + 2.0 * mu_dp) / (2.0 * mu_pe)
-    else:
-        theta3 = 1.0 - (tau - t_2star + 2.0 * mu_dp) / (2.0 * mu_pe)
-    return cube_root(min(max(theta3, 0.0), 1.0))
+    """theta = cbrt(clip(theta^3, 0, 1)) of the current branch (SPEC 4 item 2); 0 where mu P_e <= 0.
+
+    One division whatever the branch (numerator and denominator selected), no branch.
+    """
+    numerator = (tau + mu_dp if branch == LOAD
+                 else (t_star - tau + 2.0 * mu_dp if branch == UNLOAD else tau - t_2star + 2.0 * mu_dp))
+    denominator = mu_pe if branch == LOAD else 2.0 * mu_pe
+    theta3 = 1.0 - numerator / (denominator if mu_pe > 0.0 else 1.0)  # guarded: dropped where mu_pe <= 0
+    theta = cube_root(min(max(theta3, 0.0), 1.0))
+    return theta if mu_pe > 0.0 else 0.0
 
 
 @njit(**INLINE)
@@ -191,59 +208,77 @@ def tangential_advance(
             mindlin = True
 
     if mindlin:
-        p_e = p + 2.0 * pull_off
-        if p_e <= 0.0:
+        fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, k_t, released = mindlin_increment(
+            fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, dx, dy, dz, p, previous_normal_force, pull_off, a,
+            effective_shear_modulus, friction)
+        if released:
             return 0.0, 0.0, 0.0, ux, uy, uz, t_star, t_2star, LOAD, peeled, False, 0.0
-        if branch == LOAD:
-            fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
-            if fmag > 0.0:
-                ux, uy, uz = fx / fmag, fy / fmag, fz / fmag
-            else:
-                dmag = math.sqrt(dx * dx + dy * dy + dz * dz)
-                if dmag > 0.0:
-                    ux, uy, uz = -dx / dmag, -dy / dmag, -dz / dmag
-        tau = fx * ux + fy * uy + fz * uz
-        s = -(dx * ux + dy * uy + dz * uz)
-        if branch == LOAD:
-            if s < 0.0:
-                t_star = tau
-                branch = UNLOAD
-        elif branch == UNLOAD:
-            if s > 0.0:
-                t_2star = tau
-                branch = RELOAD
-        elif s < 0.0:
-            t_star = tau
-            branch = UNLOAD
-        mu_dp = friction * (p - previous_normal_force)
-        sigma = 1.0
-        if branch != LOAD:
-            t_star += mu_dp
-            t_2star -= mu_dp
-            if branch == UNLOAD:
-                sigma = -1.0
-        theta = mindlin_theta(branch, tau, t_star, t_2star, mu_dp, friction * p_e)
-        k_t = 8.0 * effective_shear_modulus * a * theta
-        shift = sigma * (1.0 - theta) * mu_dp
-        fx += -k_t * dx + shift * ux
-        fy += -k_t * dy + shift * uy
-        fz += -k_t * dz + shift * uz
-        tau = fx * ux + fy * uy + fz * uz
-        if branch == UNLOAD and tau <= -t_star:
-            branch = LOAD  # the Masing curve has rejoined the virgin curve
-        elif branch == RELOAD and tau >= t_star:
-            branch = LOAD
 
     sliding = False
     if apply_limit:
-        t_s = sliding_limit(p, pull_off, friction, continuous_limit)
-        fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if fmag > t_s:
-            scale = t_s / fmag
-            fx, fy, fz = fx * scale, fy * scale, fz * scale
-            sliding = True
+        fx, fy, fz, sliding = cap_at_sliding_limit(fx, fy, fz, sliding_limit(p, pull_off, friction, continuous_limit))
+        if sliding:
             branch = LOAD
     return fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t
+
+
+@njit(**INLINE)
+def mindlin_increment(fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, dx, dy, dz, normal_force,
+                      previous_normal_force, pull_off, a, effective_shear_modulus, friction):
+    """One Mindlin-Deresiewicz step after peeling (SPEC 4 item 2), before the sliding limit.
+
+    A new loading (LOAD) takes u along F_t, or against the slip where F_t = 0;
+    a slip against u reverses the branch (T* or T** = tau); Delta P shifts T*
+    and T** by mu Delta P; theta follows the branch; F_t += -k_t Delta delta
+    + sigma (1 - theta) mu Delta P u; a Masing curve that meets the virgin curve
+    rejoins it. Written with selects only, so that the force loop can run it for
+    a block of contacts at once (integrate/stepper.py); every value is computed
+    by the same operations as a branch would.
+
+    Returns (fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, k_t, released);
+    `released` where P_e = P + 2P_c <= 0: the caller then drops F_t, and u, T*,
+    T** and the branch are the inputs.
+    """
+    p = normal_force
+    p_e = p + 2.0 * pull_off
+    ux0, uy0, uz0, t_star0, t_2star0, branch0 = ux, uy, uz, t_star, t_2star, branch
+    load = branch == LOAD
+    fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
+    dmag = math.sqrt(dx * dx + dy * dy + dz * dz)
+    along_f = load and fmag > 0.0
+    against_slip = load and not fmag > 0.0 and dmag > 0.0
+    # guarded denominators: each quotient is used only where its denominator is positive
+    f_div = fmag if along_f else 1.0
+    d_div = dmag if against_slip else 1.0
+    ux = fx / f_div if along_f else (-dx / d_div if against_slip else ux)
+    uy = fy / f_div if along_f else (-dy / d_div if against_slip else uy)
+    uz = fz / f_div if along_f else (-dz / d_div if against_slip else uz)
+    tau = fx * ux + fy * uy + fz * uz
+    s = -(dx * ux + dy * uy + dz * uz)
+    to_unload = (branch == LOAD or branch == RELOAD) and s < 0.0
+    to_reload = branch == UNLOAD and s > 0.0
+    t_star = tau if to_unload else t_star
+    t_2star = tau if to_reload else t_2star
+    branch = UNLOAD if to_unload else (RELOAD if to_reload else branch)
+    mu_dp = friction * (p - previous_normal_force)
+    reversed_ = branch != LOAD
+    t_star = t_star + mu_dp if reversed_ else t_star
+    t_2star = t_2star - mu_dp if reversed_ else t_2star
+    sigma = -1.0 if branch == UNLOAD else 1.0
+    theta = mindlin_theta(branch, tau, t_star, t_2star, mu_dp, friction * p_e)
+    k_t = 8.0 * effective_shear_modulus * a * theta
+    shift = sigma * (1.0 - theta) * mu_dp
+    fx += -k_t * dx + shift * ux
+    fy += -k_t * dy + shift * uy
+    fz += -k_t * dz + shift * uz
+    tau = fx * ux + fy * uy + fz * uz
+    # the Masing curve has rejoined the virgin curve
+    rejoined = (branch == UNLOAD and tau <= -t_star) or (branch == RELOAD and tau >= t_star)
+    branch = LOAD if rejoined else branch
+    released = p_e <= 0.0
+    return (fx, fy, fz, ux0 if released else ux, uy0 if released else uy, uz0 if released else uz,
+            t_star0 if released else t_star, t_2star0 if released else t_2star, branch0 if released else branch,
+            k_t, released)
 
 
 @njit(**INLINE)
