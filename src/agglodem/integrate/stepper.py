@@ -334,9 +334,10 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
     the write-back. The third and fourth passes have no branch and read and write
     the stage data contiguously, so LLVM vectorises them (4 contacts per
     instruction); the others are short loop bodies whose square roots, divisions
-    and Newton steps the CPU overlaps across contacts. Every contact sees the same operations in
-    the same order as in `apply_contact`: results are bit for bit those of one
-    call per contact. Updates the history rows; zeros for pairs out of contact.
+    and Newton steps the CPU overlaps across contacts. Every contact sees the same
+    operations in the same order as in `apply_contact`: results are bit for bit
+    those of one call per contact. Updates the history rows; zeros for pairs out
+    of contact.
     """
     n_pairs = pair_i.shape[0]
     e_star = params.effective_modulus
