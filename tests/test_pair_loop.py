@@ -1,7 +1,5 @@
 """The blocked, partly vectorised pair loop against one `apply_contact` call per contact, bit for bit."""
 
-import math
-
 import numpy as np
 import pytest
 from numba import njit
@@ -23,11 +21,7 @@ def _one_call_per_contact(positions, velocities, omegas, radii, masses, active, 
         i, j = pair_i[p], pair_j[p]
         if not (active[i] and active[j]):
             continue
-        dx = positions[j, 0] - positions[i, 0]
-        dy = positions[j, 1] - positions[i, 1]
-        dz = positions[j, 2] - positions[i, 2]
-        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        overlap = radii[i] + radii[j] - dist
+        dx, dy, dz, dist, overlap = stepper.pair_separation(i, j, positions, radii)
         if hi[p, BONDED] == 0 and overlap < 0.0:
             continue
         r_red, m_red, p_c, a0, brk, mxt = stepper.pair_constants(i, j, radii, masses, params, flags, consts)

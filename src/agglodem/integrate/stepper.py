@@ -203,6 +203,16 @@ def pair_constants(i, j, radii, masses, params, flags, consts):
 
 
 @njit(**INLINE)
+def pair_separation(i, j, positions, radii):
+    """(x_j - x_i (3) [m], |x_j - x_i| [m], overlap alpha = R_i + R_j - |x_j - x_i| [m]) of the pair i, j."""
+    dx = positions[j, 0] - positions[i, 0]
+    dy = positions[j, 1] - positions[i, 1]
+    dz = positions[j, 2] - positions[i, 2]
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return dx, dy, dz, dist, radii[i] + radii[j] - dist
+
+
+@njit(**INLINE)
 def contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas):
     """Relative velocity of i at the contact [m/s]: v_c = v_i - v_j + (l_i w_i + l_j w_j) x n (SPEC 1)."""
     wx = li * omegas[i, 0] + lj * omegas[j, 0]
@@ -249,14 +259,24 @@ def _peeling_step_into(stage, k, dt, params, flags):
     Sets `_STEP` (peeling: this is its step; scalar: `contact_finish` must run) and
     the new spring force, force on i and tangential force. No branch: vectorises.
     """
+    fx, fy, fz, k_t, peeling = _peeling_increment_at(stage, k, dt, params, flags)
+    _store_step(stage, k, _STEP_PEELING if peeling else _STEP_SCALAR, fx, fy, fz, k_t, False, params)
+
+
+@njit(**INLINE)
+def _peeling_increment_at(stage, k, dt, params, flags):
+    """The peeling step of contact k of a block: (F_t [N] (3), k_t [N/m], whether it applies).
+
+    It applies where the bond has not peeled, peels before and after the increment,
+    and no sliding limit acts while peeling.
+    """
     fx, fy, fz, radicand, k_t = peeling_increment(
         stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k], stage[_A_T, k], stage[_VT_X, k] * dt,
         stage[_VT_Y, k] * dt, stage[_VT_Z, k] * dt, stage[_P, k], stage[_P_C, k], params.effective_modulus,
         params.effective_shear_modulus)
-    # not yet peeled, peeling before and after the increment, and no sliding limit while peeling
     peeling = (stage[_PEELED, k] == 0.0 and stage[_RADICAND, k] > 0.0 and radicand > 0.0
                and not flags.slide_during_peeling)
-    _store_step(stage, k, _STEP_PEELING if peeling else _STEP_SCALAR, fx, fy, fz, k_t, False, params)
+    return fx, fy, fz, k_t, peeling
 
 
 @njit(**INLINE)
@@ -287,14 +307,13 @@ def _tangential_step_into(stage, k, dt, params, flags):
     `contact_finish` must run (peeling ends during the step, sliding while
     peeling, Eq. 7's limit, which needs a power). No branch: vectorises.
     """
-    e_star, g_star, mu = params.effective_modulus, params.effective_shear_modulus, params.friction
+    g_star, mu = params.effective_shear_modulus, params.friction
     p, p_c, a_t = stage[_P, k], stage[_P_C, k], stage[_A_T, k]
     fx, fy, fz = stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k]
     dx, dy, dz = stage[_VT_X, k] * dt, stage[_VT_Y, k] * dt, stage[_VT_Z, k] * dt
     peeled = stage[_PEELED, k] != 0.0
     # peeling that goes on through the step (no sliding limit)
-    pfx, pfy, pfz, radicand, pk_t = peeling_increment(fx, fy, fz, a_t, dx, dy, dz, p, p_c, e_star, g_star)
-    peeling = not peeled and stage[_RADICAND, k] > 0.0 and radicand > 0.0 and not flags.slide_during_peeling
+    pfx, pfy, pfz, pk_t, peeling = _peeling_increment_at(stage, k, dt, params, flags)
     # Mindlin-Deresiewicz after peeling, or from a new loading where peeling completed before the increment
     mindlin = (peeled or not stage[_RADICAND, k] > 0.0) and not sliding_limit_needs_eq7(
         p, p_c, flags.continuous_sliding_limit)
@@ -354,11 +373,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                 # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
                 _no_force(p, terms)
                 continue
-            dx = positions[j, 0] - positions[i, 0]
-            dy = positions[j, 1] - positions[i, 1]
-            dz = positions[j, 2] - positions[i, 2]
-            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-            overlap = radii[i] + radii[j] - dist
+            dx, dy, dz, dist, overlap = pair_separation(i, j, positions, radii)
             if hi[p, BONDED] == 0 and overlap < 0.0:
                 _no_force(p, terms)  # no contact, no history
                 continue
