@@ -26,6 +26,20 @@ def test_neighbour_list_matches_brute_force_for_polydisperse_spheres():
     assert np.array_equal(pi, ii) and np.array_equal(pj, jj)  # same pairs, same (i, j) order
 
 
+def test_neighbour_list_matches_brute_force_with_many_small_spheres_per_cell():
+    # cells are sized by the largest sphere: small ones crowd a cell (room for each cell's checks)
+    rng = np.random.default_rng(5)
+    n = 900
+    x = rng.uniform(0.0, 25e-6, (n, 3))
+    r = np.where(rng.random(n) < 0.03, 3e-6, rng.uniform(0.2e-6, 0.6e-6, n))
+    skin = 0.1e-6
+    pi, pj = candidate_pairs(x, r, np.ones(n, bool), skin)
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    ii, jj = np.nonzero(np.triu(d < r[:, None] + r[None, :] + skin, k=1))
+    assert pi.size > 0
+    assert np.array_equal(pi, ii) and np.array_equal(pj, jj)
+
+
 def test_neighbour_list_handles_particles_spread_over_a_millimetre():
     # fragments fly far apart: a dense cell grid would need ~1e7 cells
     rng = np.random.default_rng(4)

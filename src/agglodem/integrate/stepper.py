@@ -616,7 +616,7 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
     n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
     """
     n_pairs = pair_i.shape[0]
-    terms = np.zeros((n_pairs, N_PAIR_TERMS))
+    terms = np.zeros((n_pairs + n_pairs // 4, N_PAIR_TERMS))
     n_rebuilds = 0
     dropped = 0
     for k in range(n_steps):
@@ -628,8 +628,10 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
             )
             dropped += d
             n_rebuilds += 1
-            if pair_i.shape[0] != terms.shape[0]:
-                terms = np.zeros((pair_i.shape[0], N_PAIR_TERMS))
+            if pair_i.shape[0] > terms.shape[0]:
+                # the pair loop writes rows 0..n_pairs-1 and the gather reads no other: the table
+                # may be longer than the list, and grows with headroom rather than at every rebuild
+                terms = np.zeros((pair_i.shape[0] + pair_i.shape[0] // 4, N_PAIR_TERMS))
         pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                     terms, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,

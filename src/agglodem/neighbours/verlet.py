@@ -15,6 +15,14 @@ from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
 
 #: Use a dense cell table while the grid has at most this many cells per particle.
 DENSE_GRID_CELLS_PER_PARTICLE = 16
+#: The columns of cells a cell's particles are checked against: its own (x, y) column and the
+#: four after it in key order, (0, 0), (0, 1), (1, -1), (1, 0), (1, 1). With the check limited to
+#: later positions in cell order, each pair of particles is checked once.
+_FORWARD_COLUMNS = ((0, 0), (0, 1), (1, -1), (1, 0), (1, 1))
+_N_RUNS = len(_FORWARD_COLUMNS)
+#: A candidate pair is packed as (i << 32) | j: one array to write and to sort.
+_PAIR_SHIFT = 32
+_PAIR_MASK = (1 << _PAIR_SHIFT) - 1
 
 
 @njit(**JIT)
@@ -58,69 +66,94 @@ def _stable_counting_order(buckets, n_buckets):
 
 
 @njit(**INLINE)
-def _insertion_sort(values, lo, hi):
-    """Sort values[lo:hi] in place (short runs: a particle's few partners)."""
-    for k in range(lo + 1, hi):
-        v = values[k]
-        m = k - 1
-        while m >= lo and values[m] > v:
-            values[m + 1] = values[m]
-            m -= 1
-        values[m + 1] = v
+def _sort_packed_pairs(packed, n):
+    """Packed pairs (i << 32) | j, i and j in [0, n), sorted: two stable counting sorts, by j then by i."""
+    by_j = np.empty_like(packed)
+    start = np.zeros(n + 1, dtype=np.int64)
+    for p in range(packed.shape[0]):
+        start[(packed[p] & _PAIR_MASK) + 1] += 1
+    for k in range(n):
+        start[k + 1] += start[k]
+    for p in range(packed.shape[0]):
+        j = packed[p] & _PAIR_MASK
+        by_j[start[j]] = packed[p]
+        start[j] += 1
+    out = np.empty_like(packed)
+    start[:] = 0
+    for p in range(by_j.shape[0]):
+        start[(by_j[p] >> _PAIR_SHIFT) + 1] += 1
+    for k in range(n):
+        start[k + 1] += start[k]
+    for p in range(by_j.shape[0]):
+        i = by_j[p] >> _PAIR_SHIFT
+        out[start[i]] = by_j[p]
+        start[i] += 1
+    return out
 
 
 @njit(**INLINE)
 def _column_runs(c, cells, dims, sorted_keys, dense_start, cell_start, order, runs):
-    """The 9 runs of `order` (start, end) that hold the 27 cells around occupied cell c.
+    """The runs of `order` (start, end) of the 5 forward columns of occupied cell c (3 cells each).
 
     The three cells of a z-column have consecutive keys: each column is one run,
-    read from the dense table or found by two binary searches (per cell, not per particle).
+    read from the dense table or found by two binary searches (per cell, not per
+    particle). Runs come in ascending key order; the first holds cell c itself.
     """
     first = order[cell_start[c]]
     cx, cy, cz = cells[first, 0] + 1, cells[first, 1] + 1, cells[first, 2] + 1
-    q = 0
-    for ox in range(-1, 2):
-        for oy in range(-1, 2):
-            base = ((cx + ox) * dims[1] + cy + oy) * dims[2] + cz
-            if dense_start.shape[0] > 0:
-                runs[q, 0], runs[q, 1] = dense_start[base - 1], dense_start[base + 2]
-            else:
-                runs[q, 0] = np.searchsorted(sorted_keys, base - 1)
-                runs[q, 1] = np.searchsorted(sorted_keys, base + 1, side="right")
-            q += 1
+    for q in range(_N_RUNS):
+        ox, oy = _FORWARD_COLUMNS[q]
+        base = ((cx + ox) * dims[1] + cy + oy) * dims[2] + cz
+        if dense_start.shape[0] > 0:
+            runs[q, 0], runs[q, 1] = dense_start[base - 1], dense_start[base + 2]
+        else:
+            runs[q, 0] = np.searchsorted(sorted_keys, base - 1)
+            runs[q, 1] = np.searchsorted(sorted_keys, base + 1, side="right")
 
 
 @njit(**INLINE)
-def _scan_cell(c, xs, rs, skin, runs, cell_start, order, found_i, found_j, m):
+def _checks_of_cell(c, runs, cell_start):
+    """How many distances `_scan_cell` computes for cell c (its room in the candidate array)."""
+    n_c = cell_start[c + 1] - cell_start[c]
+    later = runs[0, 1] - cell_start[c]  # positions from the cell's first particle to its column's end
+    for q in range(1, _N_RUNS):
+        later += runs[q, 1] - runs[q, 0]
+    # the t-th particle of the cell checks the later - 1 - t positions after its own
+    return n_c * (later - 1) - n_c * (n_c - 1) // 2
+
+
+@njit(**INLINE)
+def _scan_cell(c, xs, rs, skin, runs, cell_start, order, found, m):
     """Partners of every particle of occupied cell c that come later in cell order.
 
     Each pair is seen once: particle k_i (a position in cell order) pairs only with
-    positions k > k_i of the 27 neighbouring cells (`runs`, from `_column_runs`).
-    Stores each pair as (min, max) particle index from m on (the arrays have room
-    for every candidate, written or not); returns the new m.
+    positions k > k_i: the rest of its own column's run and the 4 runs after it
+    (`runs`, from `_column_runs`; earlier columns hold only earlier positions).
+    Stores each pair packed as (min << 32) | max of the particle indices from m on
+    (the array has room for every distance computed, kept or not); returns the new m.
     """
-    for q in range(9):
-        lo, hi = runs[q, 0], runs[q, 1]
-        for k_i in range(cell_start[c], cell_start[c + 1]):
-            x, y, z, r = xs[k_i, 0], xs[k_i, 1], xs[k_i, 2], rs[k_i]
-            for k in range(max(lo, k_i + 1), hi):
+    for k_i in range(cell_start[c], cell_start[c + 1]):
+        x, y, z, r = xs[k_i, 0], xs[k_i, 1], xs[k_i, 2], rs[k_i]
+        i = order[k_i]
+        for q in range(_N_RUNS):
+            lo = k_i + 1 if q == 0 else runs[q, 0]
+            for k in range(lo, runs[q, 1]):
                 dx = xs[k, 0] - x
                 dy = xs[k, 1] - y
                 dz = xs[k, 2] - z
                 cut = r + rs[k] + skin
                 # written always, kept only if close: no branch to mispredict
-                i, j = order[k_i], order[k]
-                found_i[m] = min(i, j)
-                found_j[m] = max(i, j)
+                j = order[k]
+                found[m] = (min(i, j) << _PAIR_SHIFT) | max(i, j)
                 m += 1 if dx * dx + dy * dy + dz * dz < cut * cut else 0
     return m
 
 
 @njit(**PJIT)
-def _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found_i, found_j, found_end):
+def _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found, found_end):
     """`_scan_cell` for every occupied cell, each from its own offset (prange over cells)."""
     for c in prange(cell_start.shape[0] - 1):
-        found_end[c] = _scan_cell(c, xs, rs, skin, runs[c], cell_start, order, found_i, found_j, room_start[c])
+        found_end[c] = _scan_cell(c, xs, rs, skin, runs[c], cell_start, order, found, room_start[c])
 
 
 @njit(**JIT)
@@ -133,6 +166,8 @@ def candidate_pairs(positions, radii, active, skin):
     n = positions.shape[0]
     if n == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if n > _PAIR_MASK >> 1:
+        raise ValueError("the neighbour list packs particle indices in 31 bits: at most 2**31 - 1 particles")
     r_max = 0.0
     for i in range(n):
         if active[i]:
@@ -172,39 +207,28 @@ def candidate_pairs(positions, radii, active, skin):
         rs[k] = radii[order[k]]
 
     # one pass: each cell writes its pairs from its own offset, which leaves room for
-    # every candidate (its particles x the 27 cells' particles)
-    runs = np.empty((n_cells, 9, 2), dtype=np.int64)
+    # every distance it computes
+    runs = np.empty((n_cells, _N_RUNS, 2), dtype=np.int64)
     room_start = np.zeros(n_cells + 1, dtype=np.int64)
     for c in range(n_cells):
         _column_runs(c, cells, dims, sorted_keys, dense_start, cell_start, order, runs[c])
-        around = 0
-        for q in range(9):
-            around += runs[c, q, 1] - runs[c, q, 0]
-        room_start[c + 1] = room_start[c] + (cell_start[c + 1] - cell_start[c]) * around
-    found_i = np.empty(room_start[n_cells], dtype=np.int64)
-    found_j = np.empty(room_start[n_cells], dtype=np.int64)
+        room_start[c + 1] = room_start[c] + _checks_of_cell(c, runs[c], cell_start)
+    found = np.empty(room_start[n_cells], dtype=np.int64)
     found_end = np.empty(n_cells, dtype=np.int64)
-    _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found_i, found_j, found_end)
-    # counting sort by i, then each i's few partners by j: the list sorted by (i, j)
-    offsets = np.zeros(n + 1, dtype=np.int64)
+    _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found, found_end)
+    # the kept pairs in one array, then sorted by (i, j)
     n_pairs = 0
     for c in range(n_cells):
-        for p in range(room_start[c], found_end[c]):
-            offsets[found_i[p] + 1] += 1
         n_pairs += found_end[c] - room_start[c]
-    for i in range(n):
-        offsets[i + 1] += offsets[i]
-    pi = np.empty(n_pairs, dtype=np.int64)
-    pj = np.empty(n_pairs, dtype=np.int64)
-    slot = offsets[:n].copy()
+    packed = np.empty(n_pairs, dtype=np.int64)
+    m = 0
     for c in range(n_cells):
         for p in range(room_start[c], found_end[c]):
-            i = found_i[p]
-            pi[slot[i]] = i
-            pj[slot[i]] = found_j[p]
-            slot[i] += 1
-    for i in range(n):
-        _insertion_sort(pj, offsets[i], offsets[i + 1])
+            packed[m] = found[p]
+            m += 1
+    packed = _sort_packed_pairs(packed, n)
+    pi = packed >> _PAIR_SHIFT
+    pj = packed & _PAIR_MASK
     return pi, pj
 
 
@@ -217,59 +241,49 @@ def merge_history(n_particles, new_i, new_j, old_i, old_j, old_hf, old_hi):
     """
     n_new = new_i.shape[0]
     n_old = old_i.shape[0]
-    new_keys = new_i * n_particles + new_j
-    old_keys = old_i * n_particles + old_j
-    keep_old = np.zeros(n_old, dtype=np.bool_)
-    for r in range(n_old):
-        keep_old[r] = old_hi[r, BONDED] != 0
-    # merge two sorted key lists; i and j are carried along, not divided out of the keys
-    out_keys = np.empty(n_new + n_old, dtype=np.int64)
+    # merge the two sorted key lists; i and j are carried along, not divided out of the keys.
+    # Each output row remembers the old row it carries (source >= 0) or starts empty (-1);
+    # an old row that is neither a candidate nor bonded leaves, with its break events counted.
     out_i = np.empty(n_new + n_old, dtype=np.int64)
     out_j = np.empty(n_new + n_old, dtype=np.int64)
+    source = np.empty(n_new + n_old, dtype=np.int64)
+    dropped = 0
     a = 0
     b = 0
     m = 0
     while a < n_new or b < n_old:
-        if b < n_old and not keep_old[b]:
-            b += 1
-            continue
-        if b >= n_old or (a < n_new and new_keys[a] < old_keys[b]):
-            key, i, j = new_keys[a], new_i[a], new_j[a]
+        new_key = new_i[a] * n_particles + new_j[a] if a < n_new else -1
+        old_key = old_i[b] * n_particles + old_j[b] if b < n_old else -1
+        if b >= n_old or (a < n_new and new_key < old_key):
+            out_i[m], out_j[m], source[m] = new_i[a], new_j[a], -1
             a += 1
-        elif a >= n_new or old_keys[b] < new_keys[a]:
-            key, i, j = old_keys[b], old_i[b], old_j[b]
+        elif a < n_new and new_key == old_key:
+            out_i[m], out_j[m], source[m] = new_i[a], new_j[a], b
+            a += 1
+            b += 1
+        elif old_hi[b, BONDED] != 0:
+            out_i[m], out_j[m], source[m] = old_i[b], old_j[b], b
             b += 1
         else:
-            key, i, j = new_keys[a], new_i[a], new_j[a]
-            a += 1
+            dropped += old_hi[b, BREAKS]
             b += 1
-        out_keys[m] = key
-        out_i[m] = i
-        out_j[m] = j
+            continue
         m += 1
-    # both key lists are sorted: one pass carries each kept row over and counts the break
-    # events of the old rows left out; each row is written once (no zero fill first)
+    # each row written once (no zero fill first)
     hf = np.empty((m, N_FLOAT))
     hi = np.empty((m, N_INT), dtype=np.int64)
-    dropped = 0
-    s = 0
     for r in range(m):
-        while s < n_old and old_keys[s] < out_keys[r]:
-            dropped += old_hi[s, BREAKS]
-            s += 1
-        if s < n_old and old_keys[s] == out_keys[r]:
+        s = source[r]
+        if s >= 0:
             for col in range(N_FLOAT):
                 hf[r, col] = old_hf[s, col]
             for col in range(N_INT):
                 hi[r, col] = old_hi[s, col]
-            s += 1
         else:
             for col in range(N_FLOAT):
                 hf[r, col] = 0.0
             for col in range(N_INT):
                 hi[r, col] = 0
-    for s in range(s, n_old):
-        dropped += old_hi[s, BREAKS]
     return out_i[:m], out_j[:m], hf, hi, dropped
 
 
