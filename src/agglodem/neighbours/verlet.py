@@ -68,27 +68,8 @@ def _stable_counting_order(buckets, n_buckets):
 @njit(**INLINE)
 def _sort_packed_pairs(packed, n):
     """Packed pairs (i << 32) | j, i and j in [0, n), sorted: two stable counting sorts, by j then by i."""
-    by_j = np.empty_like(packed)
-    start = np.zeros(n + 1, dtype=np.int64)
-    for p in range(packed.shape[0]):
-        start[(packed[p] & _PAIR_MASK) + 1] += 1
-    for k in range(n):
-        start[k + 1] += start[k]
-    for p in range(packed.shape[0]):
-        j = packed[p] & _PAIR_MASK
-        by_j[start[j]] = packed[p]
-        start[j] += 1
-    out = np.empty_like(packed)
-    start[:] = 0
-    for p in range(by_j.shape[0]):
-        start[(by_j[p] >> _PAIR_SHIFT) + 1] += 1
-    for k in range(n):
-        start[k + 1] += start[k]
-    for p in range(by_j.shape[0]):
-        i = by_j[p] >> _PAIR_SHIFT
-        out[start[i]] = by_j[p]
-        start[i] += 1
-    return out
+    by_j = packed[_stable_counting_order(packed & _PAIR_MASK, n)[0]]
+    return by_j[_stable_counting_order(by_j >> _PAIR_SHIFT, n)[0]]
 
 
 @njit(**INLINE)
