@@ -602,6 +602,17 @@ def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, h
     return pair_i, pair_j, hf, hi, start, entries, dropped
 
 
+@njit(**INLINE)
+def _term_table(n_pairs):
+    """A zeroed pair-term table for a list of n_pairs, with 25 % headroom.
+
+    The pair loop writes rows 0..n_pairs-1 and the gather reads no other, so the
+    table may be longer than the list: it is reallocated only when a rebuild
+    outgrows it, not at every rebuild that changes the list length.
+    """
+    return np.zeros((n_pairs + n_pairs // 4, N_PAIR_TERMS))
+
+
 @njit(**JIT)
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
@@ -615,8 +626,7 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
     Returns (status, steps_done, n_bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
     n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
     """
-    n_pairs = pair_i.shape[0]
-    terms = np.zeros((n_pairs + n_pairs // 4, N_PAIR_TERMS))
+    terms = _term_table(pair_i.shape[0])
     n_rebuilds = 0
     dropped = 0
     for k in range(n_steps):
@@ -629,9 +639,7 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
             dropped += d
             n_rebuilds += 1
             if pair_i.shape[0] > terms.shape[0]:
-                # the pair loop writes rows 0..n_pairs-1 and the gather reads no other: the table
-                # may be longer than the list, and grows with headroom rather than at every rebuild
-                terms = np.zeros((pair_i.shape[0] + pair_i.shape[0] // 4, N_PAIR_TERMS))
+                terms = _term_table(pair_i.shape[0])
         pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                     terms, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
