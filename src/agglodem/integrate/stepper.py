@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .._jit import INLINE, JIT, PJIT
+from .._jit import INLINE, JIT, JIT_UNCACHED, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
 from ..physics.contact.model import (apply_contact, begin_contact, contact_constants, contact_finish,
                                      damped_contact_force, invert_jkr, jkr_state, lever_arm, normal_state,
@@ -592,7 +592,7 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
     return bad
 
 
-@njit(**JIT)
+@njit(**JIT_UNCACHED)
 def rebuild(positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi):
     """New neighbour list with carried history, and its CSR index."""
     new_i, new_j = candidate_pairs(positions, radii, active, skin)
@@ -613,7 +613,7 @@ def _term_table(n_pairs):
     return np.zeros((n_pairs + n_pairs // 4, N_PAIR_TERMS))
 
 
-@njit(**JIT)
+@njit(**JIT_UNCACHED)
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
             wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
@@ -651,7 +651,7 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
     return (STATUS_DONE, n_steps, 0, pair_i, pair_j, hf, hi, csr_start, csr_entries, n_rebuilds, dropped)
 
 
-@njit(**JIT)
+@njit(**JIT_UNCACHED)
 def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                     pair_i, pair_j, hf, hi, csr_start, csr_entries, wall_hf, wall_hi, wall_force,
                     pair_params, wall_params, flags, wall_on, body, consts):

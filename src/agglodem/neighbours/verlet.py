@@ -10,7 +10,7 @@ Positions in m.
 import numpy as np
 from numba import njit, prange
 
-from .._jit import INLINE, JIT, PJIT
+from .._jit import INLINE, JIT, JIT_UNCACHED, PJIT
 from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
 
 #: Use a dense cell table while the grid has at most this many cells per particle.
@@ -137,18 +137,37 @@ def _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found, found_
         found_end[c] = _scan_cell(c, xs, rs, skin, runs[c], cell_start, order, found, room_start[c])
 
 
-@njit(**JIT)
+@njit(**JIT_UNCACHED)
 def candidate_pairs(positions, radii, active, skin):
     """Pairs (i < j) of active particles with |x_j - x_i| < R_i + R_j + skin, sorted.
 
     The distance scan runs over cells in parallel (each cell writes its own
-    slice); the sorting around it is serial.
+    slice); the sorting around it is serial. This function only joins the three
+    steps: it calls a prange kernel, so it is compiled in every process rather
+    than cached (`_jit.JIT_UNCACHED`), and the work lives in cached kernels.
     """
     n = positions.shape[0]
     if n == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     if n > _PAIR_MASK >> 1:
         raise ValueError("the neighbour list packs particle indices in 31 bits: at most 2**31 - 1 particles")
+    xs, rs, runs, cell_start, order, room_start = _cell_table(positions, radii, active, skin)
+    n_cells = cell_start.shape[0] - 1
+    found = np.empty(room_start[n_cells], dtype=np.int64)
+    found_end = np.empty(n_cells, dtype=np.int64)
+    _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found, found_end)
+    return _sorted_kept_pairs(found, room_start, found_end, n)
+
+
+@njit(**JIT)
+def _cell_table(positions, radii, active, skin):
+    """What the cell scan reads: positions and radii in cell order, each occupied cell's forward runs,
+    its start in cell order and its room in the candidate array (from room_start[c]).
+
+    Returns (xs, rs, runs, cell_start, order, room_start); cell_start and room_start
+    have one entry per occupied cell and one at the end.
+    """
+    n = positions.shape[0]
     r_max = 0.0
     for i in range(n):
         if active[i]:
@@ -162,7 +181,7 @@ def candidate_pairs(positions, radii, active, skin):
     if n_grid <= DENSE_GRID_CELLS_PER_PARTICLE * n + 4096:
         # a small grid (a packed agglomerate): a counting sort, whose bucket starts are the
         # dense table; every negative key (inactive: -1; a non-finite position: garbage)
-        # goes to bucket 0, first, as the cell scan below skips keys < 0
+        # goes to bucket 0, first, as the cell scan skips keys < 0
         order, bucket_start = _stable_counting_order(np.maximum(keys, -1) + 1, n_grid + 1)
         dense_start = bucket_start[1:]
     else:
@@ -187,16 +206,20 @@ def candidate_pairs(positions, radii, active, skin):
             xs[k, d] = positions[order[k], d]
         rs[k] = radii[order[k]]
 
-    # one pass: each cell writes its pairs from its own offset, which leaves room for
-    # every distance it computes
+    # the scan is one pass: each cell writes its pairs from its own offset, which leaves
+    # room for every distance it computes
     runs = np.empty((n_cells, _N_RUNS, 2), dtype=np.int64)
     room_start = np.zeros(n_cells + 1, dtype=np.int64)
     for c in range(n_cells):
         _column_runs(c, cells, dims, sorted_keys, dense_start, cell_start, order, runs[c])
         room_start[c + 1] = room_start[c] + _checks_of_cell(c, runs[c], cell_start)
-    found = np.empty(room_start[n_cells], dtype=np.int64)
-    found_end = np.empty(n_cells, dtype=np.int64)
-    _scan_cells(xs, rs, skin, runs, cell_start, order, room_start, found, found_end)
+    return xs, rs, runs, cell_start, order, room_start
+
+
+@njit(**JIT)
+def _sorted_kept_pairs(found, room_start, found_end, n):
+    """The pairs the scan kept (found[room_start[c]:found_end[c]] per cell), sorted by (i, j): (pi, pj)."""
+    n_cells = found_end.shape[0]
     # the kept pairs in one array, then sorted by (i, j)
     n_pairs = 0
     for c in range(n_cells):
