@@ -651,7 +651,6 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
     return (STATUS_DONE, n_steps, 0, pair_i, pair_j, hf, hi, csr_start, csr_entries, n_rebuilds, dropped)
 
 
-@njit(**JIT_UNCACHED)
 def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                     pair_i, pair_j, hf, hi, csr_start, csr_entries, wall_hf, wall_hi, wall_force,
                     pair_params, wall_params, flags, wall_on, body, consts):
@@ -659,6 +658,8 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
 
     Bonds form where alpha >= 0; damping acts on the current velocities.
     Returns (number of non-finite particles, per-pair force on i (n_pairs, 3)).
+    Plain Python around the two kernels: it runs once a stage, and compiled it
+    could not be cached (a serial caller of prange kernels, `_jit.JIT_UNCACHED`).
     """
     n_pairs = pair_i.shape[0]
     terms = np.zeros((n_pairs, N_PAIR_TERMS))
