@@ -25,7 +25,7 @@ PJIT = dict(cache=True, nogil=True, parallel=True, error_model="numpy")
 #: not cached. A serial caller compiled in one process against a prange callee that numba
 #: loaded from a cache another process wrote segfaults when both are next loaded from the
 #: cache (numba issue #8578; it happened after an edit of the stepper). Compiling the three such
-#: callers (step loop, rebuild, candidate search) costs ~5 s a process.
+#: callers (step loop, rebuild, candidate search) costs ~6 s a process.
 #: parallel=True on them avoids the crash too, but numba's parfor pass then corrupted the heap
 #: in the step loop. tests/test_kernel_cache.py checks the rule on every kernel.
 JIT_UNCACHED = dict(nogil=True, error_model="numpy")
