@@ -13,9 +13,15 @@ is per process); medians of --repeats.
 
 The agglomerate is placed 0.1 um above the wall and every primary given (0, 0, -V),
 gravity on, the SPEC domain (as `agglodem impact`); bonds are those with alpha >= 0.
-agglodem's timed window starts after 500 warm-up steps (numba compilation); LAMMPS's
-loop time covers its steps 0..N (its setup is not in the loop time). Both windows hold
-the first contact with the wall (the gap closes in 0.5 us or less).
+Both codes are timed over the same steps 0..N from the same start: agglodem runs 500
+warm-up steps (numba compilation, thread start-up), goes back to its step-0 state and
+then times N steps; LAMMPS's loop time covers its steps 0..N (its setup is not in it).
+(Until session 8, agglodem timed steps 500..500+N instead; for N = 2000 that window cost
+agglodem 2.9 % less, 2 % more and 4.7 % less than steps 0..N in the three cases, so the
+ratios were off by as much, and LAMMPS's own steps 500..2500 cost 6-18 % less than its
+0..2000: the window matters, and both codes must share it.) The last column gives each code's
+touching contacts per particle at step N (2 x pairs with R_i + R_j - |x_i - x_j| >= 0, per
+particle: LAMMPS's compute contact/atom), a check that both carried the same work.
 
 --order morton (default) numbers the primaries along a Z-order curve before both
 codes get them (agglodem.neighbours.ordering.spatial_order), as LAMMPS sorts its
@@ -65,12 +71,22 @@ def agglodem_rate(path, order, gamma, velocity, dt, steps, threads):
     v[:, 2] = -velocity
     sim = agglodem.Simulation(x, r, v, agglodem.Material(surface_energy=gamma), dt=dt, threads=threads,
                               domain=DomainBox.around((0.0, 0.0)))
-    sim.run_steps(WARMUP_STEPS)
+    start_state = sim.checkpoint_state()
+    sim.run_steps(WARMUP_STEPS)  # compiles the kernels and starts the threads
+    sim.restore_state(*start_state)  # bit for bit back to step 0: the window LAMMPS times
     start = time.perf_counter()
     sim.run_steps(steps)
     elapsed = time.perf_counter() - start
     return {"particle_steps_per_s": len(r) * steps / elapsed, "seconds": elapsed, "rebuilds": sim.n_rebuilds,
-            "bonds": int(len(sim.bonds()["i"]))}
+            "bonds": int(len(sim.bonds()["i"])), "contacts_per_particle": touching_per_particle(sim)}
+
+
+def touching_per_particle(sim):
+    """2 x (listed pairs of active particles with R_i + R_j - |x_i - x_j| >= 0) / N, as LAMMPS's contact/atom."""
+    i, j = sim.pair_i, sim.pair_j
+    gap = np.linalg.norm(sim.positions[j] - sim.positions[i], axis=1) - sim.radii[i] - sim.radii[j]
+    touching = (gap <= 0.0) & sim.active[i] & sim.active[j]
+    return 2.0 * int(touching.sum()) / len(sim.radii)
 
 
 def lammps_rate(path, order, gamma, velocity, dt, steps, ranks, repeats, workdir):
@@ -103,26 +119,30 @@ def main():
     exe = None if args.no_lammps else find_lammps()
     print(f"# {args.steps} steps per run, median of {args.repeats}; load average {os.getloadavg()[0]:.2f}; "
           f"LAMMPS: {lammps_version(exe) if exe else 'not used'}; particle order: {args.order}")
-    print("gamma_J_m2  V_m_s  dt_s     cores  agglodem_pps  lammps_pps  ratio")
+    print("gamma_J_m2  V_m_s  dt_s     cores  agglodem_pps  lammps_pps  ratio  contacts_per_particle_at_N")
     workdir = tempfile.mkdtemp(prefix="agglodem-bench-")
     for gamma, velocity, dt in CASES:
         for cores in args.threads:
-            rates = []
+            rates, contacts = [], None
             for _ in range(args.repeats):
                 out = subprocess.run(
                     [sys.executable, __file__, "--agglomerate", args.agglomerate, "--order", args.order,
                      "--child", str(gamma),
                      str(velocity), str(dt), str(args.steps), str(cores)],
                     check=True, capture_output=True, text=True).stdout
-                rates.append(json.loads(out.strip().splitlines()[-1])["particle_steps_per_s"])
+                run = json.loads(out.strip().splitlines()[-1])
+                rates.append(run["particle_steps_per_s"])
+                contacts = run["contacts_per_particle"]
             ours = statistics.median(rates)
-            theirs = None
+            theirs, their_contacts = None, None
             if exe:
-                theirs = lammps_rate(args.agglomerate, args.order, gamma, velocity, dt, args.steps, cores,
-                                     args.repeats, workdir)["particle_steps_per_s"]
+                lammps = lammps_rate(args.agglomerate, args.order, gamma, velocity, dt, args.steps, cores,
+                                     args.repeats, workdir)
+                theirs, their_contacts = lammps["particle_steps_per_s"], lammps["last_thermo"].get("c_cnav")
             ratio = f"{ours / theirs:.2f}" if theirs else "-"
             print(f"{gamma:<10g}  {velocity:<5g}  {dt:<7.2g}  {cores:<5d}  {ours:<12.3e}  "
-                  f"{(f'{theirs:.3e}' if theirs else '-'):<10}  {ratio}", flush=True)
+                  f"{(f'{theirs:.3e}' if theirs else '-'):<10}  {ratio:<5}  "
+                  f"{contacts:.2f} / {(f'{their_contacts:.2f}' if their_contacts is not None else '-')}", flush=True)
     print(f"# load average after: {os.getloadavg()[0]:.2f}")
 
 

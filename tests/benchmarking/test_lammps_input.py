@@ -268,6 +268,20 @@ def test_log_parser_reads_loop_time_steps_atoms_and_version():
     assert parsed["breakdown_s"] == {
         "Pair": 0.0037692, "Neigh": 0.066698, "Comm": 0.062702, "Other": 0.004287
     }
+    assert parsed["last_thermo"] == {
+        "Step": 2000.0, "Time": 2.2e-06, "KinEng": 9.7460524e-12, "c_cnav": 0.2, "c_zmin": 1.3550973e-06,
+        "CPU": 0.14198617,
+    }
+
+
+def test_log_parser_takes_the_thermo_row_of_the_last_run():
+    second_run = ("Step Time KinEng c_cnav c_zmin CPU\n"
+                  "    2000      2.2e-06 9.7460524e-12          0.2 1.3550973e-06            0\n"
+                  "    4000      4.4e-06 9.7400000e-12          3.5 1.2000000e-06   0.15\n"
+                  "Loop time of 0.15 on 2 procs for 2000 steps with 200 atoms\n")
+    parsed = parse_lammps_log(LOG_TAIL + "WARNING: a line between runs\n" + second_run)
+    assert parsed["last_thermo"]["Step"] == 4000.0
+    assert parsed["last_thermo"]["c_cnav"] == 3.5
 
 
 def test_log_without_loop_time_is_an_error_quoting_its_tail():

@@ -489,7 +489,8 @@ def _tail(text: str, n_lines: int = 30) -> str:
 def parse_lammps_log(text: str) -> dict:
     """Loop time, steps, atoms, procs, version, CPU use and timing breakdown from a LAMMPS log.
 
-    The last ``Loop time of X on N procs for M steps with K atoms`` line is used. Raises
+    The last ``Loop time of X on N procs for M steps with K atoms`` line is used, and
+    ``last_thermo`` holds the thermo row printed just before it ({column: value}). Raises
     LammpsError when the text has none.
     """
     matches = list(_LOOP_TIME.finditer(text))
@@ -506,6 +507,7 @@ def parse_lammps_log(text: str) -> dict:
     }
     cpu_use = _CPU_USE.search(after_loop)
     return {
+        "last_thermo": _last_thermo_row(text[:loop.start()]),
         "loop_time_s": loop_time,
         "n_steps": n_steps,
         "n_atoms": n_atoms,
@@ -515,6 +517,21 @@ def parse_lammps_log(text: str) -> dict:
         "breakdown_s": breakdown,
         "cpu_use_percent": float(cpu_use.group("percent")) if cpu_use else None,
     }
+
+
+def _last_thermo_row(text: str) -> dict:
+    """The last thermo row of ``text`` as {column name: value}, named by its ``Step ...`` header; {} if none."""
+    header, row = None, None
+    for line in text.splitlines():
+        words = line.split()
+        if words and words[0] == "Step":
+            header, row = words, None
+        elif header and len(words) == len(header):
+            try:
+                row = [float(word) for word in words]
+            except ValueError:
+                continue
+    return dict(zip(header, row)) if row else {}
 
 
 def run_lammps(
