@@ -514,21 +514,16 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
         mz = 0.0
         for k in range(csr_start[i], csr_start[i + 1]):
             e = csr_entries[k]
-            if e >= 0:
-                fx += terms[e, FORCE]
-                fy += terms[e, FORCE + 1]
-                fz += terms[e, FORCE + 2]
-                mx += terms[e, TORQUE_I]
-                my += terms[e, TORQUE_I + 1]
-                mz += terms[e, TORQUE_I + 2]
-            else:
-                p = -e - 1
-                fx -= terms[p, FORCE]
-                fy -= terms[p, FORCE + 1]
-                fz -= terms[p, FORCE + 2]
-                mx += terms[p, TORQUE_J]
-                my += terms[p, TORQUE_J + 1]
-                mz += terms[p, TORQUE_J + 2]
+            first = e >= 0
+            p = e if first else -e - 1
+            sign = 1.0 if first else -1.0
+            t = TORQUE_I if first else TORQUE_J
+            fx += sign * terms[p, FORCE]
+            fy += sign * terms[p, FORCE + 1]
+            fz += sign * terms[p, FORCE + 2]
+            mx += terms[p, t]
+            my += terms[p, t + 1]
+            mz += terms[p, t + 2]
         if wall_on:
             overlap = radii[i] - positions[i, 2]
             if overlap >= 0.0 or wall_hi[i, BONDED] != 0:
