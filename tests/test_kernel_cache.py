@@ -35,13 +35,18 @@ _RUN = textwrap.dedent("""\
     """)
 
 
-def _toy_package(root: Path) -> Path:
+def _write_toy_package(root: Path, modules: dict[str, str]) -> Path:
+    """root/toypkg with an empty __init__.py and `modules` ({file name: source})."""
     pkg = root / "toypkg"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
-    (pkg / "kernel.py").write_text(_KERNEL)
-    (pkg / "laws.py").write_text(_LAW.format(increment=1.0))
+    for name, source in modules.items():
+        (pkg / name).write_text(source)
     return pkg
+
+
+def _toy_package(root: Path) -> Path:
+    return _write_toy_package(root, {"kernel.py": _KERNEL, "laws.py": _LAW.format(increment=1.0)})
 
 
 def _run(root: Path, mode: str) -> tuple[float, int]:
@@ -120,11 +125,8 @@ def _edit_then_reload(root: Path, caller_options: str) -> list[int]:
     The toy is the stepper's rebuild -> candidate_pairs -> _scan_cells, the two serial
     callers with `caller_options`.
     """
-    pkg = root / "toypkg"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    (pkg / "scan.py").write_text(_SCAN.format(options=caller_options))
-    (pkg / "caller.py").write_text(_CALLER.format(options=caller_options))
+    pkg = _write_toy_package(root, {"scan.py": _SCAN.format(options=caller_options),
+                                    "caller.py": _CALLER.format(options=caller_options)})
     codes = []
     for run in range(3):
         if run == 1:

@@ -97,7 +97,8 @@ def source_stamp(path: Path, package_dir: Path) -> bytes:
     """SHA-256 of the module at `path` and of every package module it imports (paths and contents)."""
     package_dir = package_dir.resolve()
     files = _closure(path.resolve(), package_dir)
-    return _hash_files(package_dir, tuple((f, f.stat().st_mtime_ns, f.stat().st_size) for f in files))
+    stats = ((f, f.stat()) for f in files)
+    return _hash_files(package_dir, tuple((f, st.st_mtime_ns, st.st_size) for f, st in stats))
 
 
 @functools.lru_cache(maxsize=None)
