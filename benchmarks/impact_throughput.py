@@ -17,9 +17,9 @@ Both codes are timed over the same steps 0..N from the same start: agglodem runs
 warm-up steps (numba compilation, thread start-up), goes back to its step-0 state and
 then times N steps; LAMMPS's loop time covers its steps 0..N (its setup is not in it).
 (Until session 8, agglodem timed steps 500..500+N instead; for N = 2000 that window cost
-agglodem 2.9 % less, 2 % more and 4.7 % less than steps 0..N in the three cases, so the
-ratios were off by as much, and LAMMPS's own steps 500..2500 cost 6-18 % less than its
-0..2000: the window matters, and both codes must share it.) The last column gives each code's
+agglodem 1-3 % less, 2-3 % more and 5 % less than steps 0..N in the three cases, so the
+ratios were off by as much, and LAMMPS's own steps 0..2000 cost 6-18 % more than its
+500..2500: the window matters, and both codes must share it; docs/performance.md, round 8.) The last column gives each code's
 touching contacts per particle at step N (2 x pairs with R_i + R_j - |x_i - x_j| >= 0, per
 particle: LAMMPS's compute contact/atom), a check that both carried the same work.
 
