@@ -57,10 +57,11 @@ def load(path, order):
     return x, r
 
 
-def agglodem_rate(path, order, gamma, velocity, dt, steps, threads):
-    """particle-steps/s of `steps` impact steps after the warm-up (one process, `threads`)."""
-    import time
+def impact_simulation(path, order, gamma, velocity, dt, threads, **options):
+    """The benchmark's impact at step 0: the agglomerate 0.1 um above the wall, all at (0, 0, -V) [m/s].
 
+    gamma [J/m^2], dt [s]; `options` go to `Simulation` (e.g. skin [m]).
+    """
     import agglodem
     from agglodem.simulation import DomainBox
 
@@ -69,15 +70,22 @@ def agglodem_rate(path, order, gamma, velocity, dt, steps, threads):
     x[:, 2] += 1e-7 - (x[:, 2] - r).min()
     v = np.zeros_like(x)
     v[:, 2] = -velocity
-    sim = agglodem.Simulation(x, r, v, agglodem.Material(surface_energy=gamma), dt=dt, threads=threads,
-                              domain=DomainBox.around((0.0, 0.0)))
+    return agglodem.Simulation(x, r, v, agglodem.Material(surface_energy=gamma), dt=dt, threads=threads,
+                               domain=DomainBox.around((0.0, 0.0)), **options)
+
+
+def agglodem_rate(path, order, gamma, velocity, dt, steps, threads):
+    """particle-steps/s of impact steps 0..`steps`, timed after a warm-up (one process, `threads`)."""
+    import time
+
+    sim = impact_simulation(path, order, gamma, velocity, dt, threads)
     start_state = sim.checkpoint_state()
     sim.run_steps(WARMUP_STEPS)  # compiles the kernels and starts the threads
     sim.restore_state(*start_state)  # bit for bit back to step 0: the window LAMMPS times
     start = time.perf_counter()
     sim.run_steps(steps)
     elapsed = time.perf_counter() - start
-    return {"particle_steps_per_s": len(r) * steps / elapsed, "seconds": elapsed, "rebuilds": sim.n_rebuilds,
+    return {"particle_steps_per_s": len(sim.radii) * steps / elapsed, "seconds": elapsed, "rebuilds": sim.n_rebuilds,
             "bonds": int(len(sim.bonds()["i"])), "contacts_per_particle": touching_per_particle(sim)}
 
 

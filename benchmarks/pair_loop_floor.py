@@ -118,21 +118,12 @@ def main():
     parser.add_argument("--agglomerate", default=str(impact_throughput.SHARED))
     args = parser.parse_args()
     numba.set_num_threads(args.threads)
-    import agglodem
-    from agglodem.simulation import DomainBox
-
     print(f"# {args.threads} thread(s); state after {args.steps} steps; min of 5 rounds of {args.calls} calls")
     print("gamma_J_m2  V_m_s  listed_pairs  bonded  pair_loop_us  floor_us  law_us  law_ns_per_bonded  "
           "step_us  floor_step_us")
     for case in args.cases:
         gamma, velocity, dt = impact_throughput.CASES[int(case)]
-        x, r = impact_throughput.load(args.agglomerate, "morton")
-        x = x - x.mean(axis=0)
-        x[:, 2] += 1e-7 - (x[:, 2] - r).min()
-        v = np.zeros_like(x)
-        v[:, 2] = -velocity
-        sim = agglodem.Simulation(x, r, v, agglodem.Material(surface_energy=gamma), dt=dt, threads=args.threads,
-                                  domain=DomainBox.around((0.0, 0.0)))
+        sim = impact_throughput.impact_simulation(args.agglomerate, "morton", gamma, velocity, dt, args.threads)
         sim.run_steps(args.steps)
         params, flags, consts = sim._pair_params(), sim._flags, sim._constants()
         terms = np.zeros((sim.pair_i.shape[0], stepper.N_PAIR_TERMS))

@@ -39,21 +39,13 @@ def main():
     parser.add_argument("--agglomerate", default=str(impact_throughput.SHARED))
     args = parser.parse_args()
     numba.set_num_threads(args.threads)
-    import agglodem
-    from agglodem.simulation import DomainBox
-
     print(f"# {args.threads} thread(s), {args.steps} steps a window, min of {args.rounds} rounds")
     print("gamma_J_m2  V_m_s  skin  start  us_per_step  rebuilds  fingerprint")
     for case in args.cases:
         gamma, velocity, dt = impact_throughput.CASES[int(case)]
-        x, r = impact_throughput.load(args.agglomerate, "morton")
-        x = x - x.mean(axis=0)
-        x[:, 2] += 1e-7 - (x[:, 2] - r).min()
-        v = np.zeros_like(x)
-        v[:, 2] = -velocity
-        sims = {skin: agglodem.Simulation(x, r, v, agglodem.Material(surface_energy=gamma), dt=dt,
-                                          threads=args.threads, domain=DomainBox.around((0.0, 0.0)),
-                                          skin=skin * r.min())
+        smallest = impact_throughput.load(args.agglomerate, "morton")[1].min()
+        sims = {skin: impact_throughput.impact_simulation(args.agglomerate, "morton", gamma, velocity, dt,
+                                                          args.threads, skin=skin * smallest)
                 for skin in args.skins}
         starts = {skin: sim.checkpoint_state() for skin, sim in sims.items()}
         for sim in sims.values():
