@@ -26,12 +26,15 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import impact_throughput  # the benchmark's cases and agglomerate
 
+from agglodem.simulation import DEFAULT_SKIN_FRACTION
+
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", default="012", help="impact_throughput cases to run (default 012)")
-    parser.add_argument("--skins", type=float, nargs="+", default=[0.2],
-                        help="Verlet skins, fractions of the smallest radius (default: agglodem's 0.2)")
+    parser.add_argument("--skins", type=float, nargs="+", default=[DEFAULT_SKIN_FRACTION],
+                        help=f"Verlet skins, fractions of the smallest radius (default: agglodem's "
+                             f"{DEFAULT_SKIN_FRACTION})")
     parser.add_argument("--starts", type=int, nargs="+", default=[0], help="first steps of the timed windows")
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--rounds", type=int, default=3)
@@ -41,9 +44,9 @@ def main():
     numba.set_num_threads(args.threads)
     print(f"# {args.threads} thread(s), {args.steps} steps a window, min of {args.rounds} rounds")
     print("gamma_J_m2  V_m_s  skin  start  us_per_step  rebuilds  fingerprint")
+    smallest = impact_throughput.load(args.agglomerate, "morton")[1].min()  # radius [m], the skins' unit
     for case in args.cases:
         gamma, velocity, dt = impact_throughput.CASES[int(case)]
-        smallest = impact_throughput.load(args.agglomerate, "morton")[1].min()
         sims = {skin: impact_throughput.impact_simulation(args.agglomerate, "morton", gamma, velocity, dt,
                                                           args.threads, skin=skin * smallest)
                 for skin in args.skins}
