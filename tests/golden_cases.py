@@ -107,7 +107,8 @@ def impact_cases():
         out[name] = _impact_arrays(aggs[gamma], velocity, rotation_seed, end_time)
     base = aggs[0.02]
     for name, change in OPTION_CASES:
-        agg = dataclasses.replace(base, options=dataclasses.replace(base.options, **change))
+        model = dataclasses.replace(base.model, options=dataclasses.replace(base.options, **change))
+        agg = dataclasses.replace(base, model=model)
         out[name] = _impact_arrays(agg, 1.0, 1, OPTION_END_TIME_S)
     wall = dataclasses.replace(base, material=dataclasses.replace(base.material, wall_surface_energy=0.02))
     out["adhesive_wall"] = _impact_arrays(wall, 1.0, 1, OPTION_END_TIME_S)

@@ -51,4 +51,8 @@ def test_impacts_are_bit_identical(impacts, name):
         expected = {k: f[k] for k in f.files}
     _assert_equal_arrays(name, expected, {k: np.asarray(v) for k, v in arrays.items()})
     pinned = json.loads((golden.GOLDEN_DIR / f"{name}.json").read_text())
-    assert json.loads(json.dumps(golden._jsonable(results))) == pinned
+    now = json.loads(json.dumps(golden._jsonable(results)))
+    # every pinned value must be the same; fields added since the files were made are not compared
+    for group, values in pinned.items():
+        differ = [k for k in values if now[group].get(k, "absent") != values[k]]
+        assert not differ, f"{name}: {group} differs from the golden file in {differ}"

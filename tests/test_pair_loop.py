@@ -5,7 +5,8 @@ import pytest
 from numba import njit
 
 from agglodem.integrate import stepper
-from agglodem.physics.contact.model import ContactOptions, apply_contact, lever_arm
+from agglodem.physics.contact.compose import apply_contact, lever_arm
+from agglodem.physics.contact.model import ContactOptions
 from agglodem.physics.materials import Material, effective_modulus
 from agglodem.simulation import Simulation
 from agglodem.state.contacts import (BONDED, BRANCH, FT_X, JKR_ROOT, N_FLOAT, N_INT, P_PREV, PEELED, T_2STAR,

@@ -11,7 +11,8 @@ Public API (SI units throughout):
 
 __version__ = "0.1.0"
 
-from .physics.contact.model import ContactOptions
+from .physics.contact.model import ContactModel, ContactOptions
+from .physics.walls import PlaneWall
 from .physics.materials import Material
 from .simulation import DomainBox, Simulation
 

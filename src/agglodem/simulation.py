@@ -14,11 +14,11 @@ import numpy as np
 
 from .errors import InputError, NumericalInstabilityError
 from .neighbours.verlet import particle_pair_index
-from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces, rebuild,
-                                uniform_constants)
-from .physics.contact.model import ContactOptions
-from .physics.contact.normal import critical_overlap, jkr_contact_radius, pull_off_force, zero_load_radius
-from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time, wall_parameters
+from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces,
+                                max_normal_stiffness, rebuild, uniform_constants)
+from .physics.contact.model import ContactModel, ContactOptions, as_model
+from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time
+from .physics.walls import PlaneWall, wall_table
 from .state.contacts import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
 
 GRAVITY_M_S2 = 9.81
@@ -60,6 +60,18 @@ def _as_array(name, value, shape):
     return arr
 
 
+def _walls(wall):
+    """The list of `PlaneWall` a `Simulation`'s `wall` argument means."""
+    if wall is True:
+        return [PlaneWall()]
+    if wall is False or wall is None:
+        return []
+    walls = [wall] if isinstance(wall, PlaneWall) else list(wall)
+    if not all(isinstance(w, PlaneWall) for w in walls):
+        raise InputError("wall must be True, False, an agglodem PlaneWall or a list of them")
+    return walls
+
+
 def _num_threads(threads):
     if threads is None:
         return
@@ -69,19 +81,23 @@ def _num_threads(threads):
 
 
 class Simulation:
-    """A DEM simulation of JKR spheres with an optional wall at z = 0.
+    """A DEM simulation of adhesive spheres and plane walls.
 
     positions (N, 3) [m], radii (N,) [m], velocities (N, 3) [m/s], material : Material.
-    angular_velocities (N, 3) [rad/s] (default zero); wall: the plane z = 0 is present;
+    angular_velocities (N, 3) [rad/s] (default zero); wall: True for the plane z = 0 of
+    the material's wall properties, False for none, or a `PlaneWall` or a list of them;
     gravity: g = (0, 0, -9.81) m/s^2; domain: a `DomainBox` or None (no box);
-    dt [s]: default 0.1 of the Rayleigh time (SPEC 6; `impact` picks Table 2's steps);
-    options: `ContactOptions`; skin [m]: Verlet skin (default 0.2 of the smallest radius; results do not depend on it).
+    dt [s]: default 0.1 of the Rayleigh time (`impact` picks the paper's Table 2 steps);
+    model: a `ContactModel` or the name of a named set (default "thornton-yin", the paper's);
+    options: `ContactOptions` of the default model (give a model or options, not both);
+    skin [m]: Verlet skin (default 0.2 of the smallest radius; results do not depend on it).
     contacts: history to start from (a dict as returned by `contact_state()`), else
     every pair with alpha >= 0 starts bonded (SPEC 3).
     """
 
     def __init__(self, positions, radii, velocities, material, *, angular_velocities=None, wall=True,
-                 gravity=True, domain=None, dt=None, options=None, skin=None, contacts=None, threads=None):
+                 gravity=True, domain=None, dt=None, options=None, model=None, skin=None, contacts=None,
+                 threads=None):
         if not isinstance(material, Material):
             raise InputError("material must be an agglodem.Material")
         radii = np.array(radii, dtype=np.float64, copy=True).reshape(-1)
@@ -91,9 +107,8 @@ class Simulation:
         if not np.all(np.isfinite(radii)) or np.any(radii <= 0):
             raise InputError("radii must be positive and finite")
         self.material = material
-        self.options = options if options is not None else ContactOptions()
-        if not isinstance(self.options, ContactOptions):
-            raise InputError("options must be an agglodem ContactOptions")
+        self.model = as_model(model, options)
+        self.options = self.model.options
         self.positions = _as_array("positions", positions, (n, 3))
         self.velocities = _as_array("velocities", velocities, (n, 3))
         self.angular_velocities = (np.zeros((n, 3)) if angular_velocities is None
@@ -101,7 +116,8 @@ class Simulation:
         self.radii = radii
         self.masses = particle_mass(radii, material.density)
         self.inertias = 0.4 * self.masses * radii**2
-        self.wall = bool(wall)
+        self.walls = _walls(wall)
+        self.wall = bool(self.walls)
         self.gravity = bool(gravity)
         self.domain = domain
         self.skin = float(DEFAULT_SKIN_FRACTION * radii.min() if skin is None else skin)
@@ -124,19 +140,23 @@ class Simulation:
         self.wall_force_per_particle = np.zeros((n, 3))
         self.n_rebuilds = 0
         self._dropped_breaks = 0
-        self._surface_energy = float(material.surface_energy)
+        self._surface_energy = 0.0
+        self.surface_energy = material.surface_energy
         self.centripetal_acceleration = 0.0
         self.centripetal_centre = np.zeros(3)
         self.drag_rate = 0.0
-        self._flags = self.options.flags()
-        self._wall_params = wall_parameters(material)
+        self._flags = self.model.flags()
+        self._wall_table = wall_table(self.walls, material, self.model)
 
         self.pair_i = np.zeros(0, dtype=np.int64)
         self.pair_j = np.zeros(0, dtype=np.int64)
         self.pair_hf = np.zeros((0, N_FLOAT))
         self.pair_hi = np.zeros((0, N_INT), dtype=np.int64)
-        self.wall_hf = np.zeros((n, N_FLOAT))
-        self.wall_hi = np.zeros((n, N_INT), dtype=np.int64)
+        # one block of n rows per wall (row w n + i); one block of zeros without walls, so that
+        # contact states and files keep their layout
+        n_rows = max(len(self.walls), 1) * n
+        self.wall_hf = np.zeros((n_rows, N_FLOAT))
+        self.wall_hi = np.zeros((n_rows, N_INT), dtype=np.int64)
         if contacts is not None:
             self._set_contacts(contacts)
         self._ref_positions = self.positions.copy()
@@ -171,6 +191,9 @@ class Simulation:
         value = float(value)
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"surface_energy must be >= 0 J/m^2, got {value!r}")
+        if value > 0 and not self.model.adhesive:
+            raise InputError(f"the normal law {self.model.normal!r} has no adhesion, so surface_energy must be 0 "
+                             f"(got {value!r} J/m^2): use the normal law 'jkr' for an adhesive contact")
         self._surface_energy = value
 
     def _body(self):
@@ -186,10 +209,10 @@ class Simulation:
         return Domain(True, float(lx), float(ly), float(lz), float(hx), float(hy), float(hz))
 
     def _pair_params(self):
-        return pair_parameters(self.material, self._surface_energy)
+        return pair_parameters(self.material, self._surface_energy, self.model)
 
     def _constants(self):
-        return uniform_constants(self.radii, self.masses, self._pair_params(), self._wall_params, self._flags)
+        return uniform_constants(self.radii, self.masses, self._pair_params(), self._flags)
 
     # -- neighbour list and stage start -------------------------------------
     def _rebuild(self):
@@ -204,8 +227,8 @@ class Simulation:
         bad, _ = evaluate_forces(
             self.positions, self.velocities, self.angular_velocities, self.acc, self.ang_acc, self.radii,
             self.masses, self.inertias, self.active, self.pair_i, self.pair_j, self.pair_hf, self.pair_hi,
-            self._csr_start, self._csr_entries, self.wall_hf, self.wall_hi, self.wall_force_per_particle,
-            self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._constants())
+            self._csr_start, self._csr_entries, self._wall_table, self.wall_hf, self.wall_hi,
+            self.wall_force_per_particle, self._pair_params(), self._flags, self._body(), self._constants())
         if bad:
             self._raise_non_finite()
         self._check_resolution()
@@ -223,26 +246,9 @@ class Simulation:
                 StabilityWarning, stacklevel=3)
 
     def _max_contact_stiffness(self):
-        """Largest normal stiffness k_n [N/m] among current contacts (SPEC 6)."""
-        params = self._pair_params()
-        rows = np.nonzero(self.pair_hi[:, BONDED])[0]
-        if rows.size == 0:
-            return 0.0
-        i, j = self.pair_i[rows], self.pair_j[rows]
-        dist = np.linalg.norm(self.positions[j] - self.positions[i], axis=1)
-        overlap = self.radii[i] + self.radii[j] - dist
-        r_red = self.radii[i] * self.radii[j] / (self.radii[i] + self.radii[j])
-        e_star = params.effective_modulus
-        if params.surface_energy > 0:
-            k = 0.0
-            for a_ov, rr in zip(overlap, r_red):
-                p_c = pull_off_force(params.surface_energy, rr)
-                a0 = zero_load_radius(p_c, rr, e_star)
-                a = jkr_contact_radius(max(a_ov, -critical_overlap(p_c, rr, e_star)), a0, rr)
-                x = (a / a0) ** 1.5
-                k = max(k, 2.0 * e_star * a * (6 * x - 3) / (6 * x - 1))
-            return k
-        return float(np.max(2.0 * e_star * np.sqrt(r_red * np.clip(overlap, 0, None))))
+        """Largest normal stiffness k_n = dP/dalpha [N/m] among bonded pairs, from the model's normal law."""
+        return float(max_normal_stiffness(self.positions, self.radii, self.masses, self.pair_i, self.pair_j,
+                                          self.pair_hi, self._pair_params(), self._flags))
 
     # -- running ------------------------------------------------------------
     def run(self, duration, *, progress=False, callback=None, callback_interval=None):
@@ -289,9 +295,8 @@ class Simulation:
             n_steps, self.step, self.dt, self.positions, self.velocities, self.angular_velocities, self.acc,
             self.ang_acc, self.radii, self.masses, self.inertias, self.active, self._ref_positions, self.skin,
             self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
-            self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step, self.exit_velocity,
-            self._pair_params(), self._wall_params, self._flags, self.wall, self._body(), self._domain(),
-            self._constants())
+            self._wall_table, self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step,
+            self.exit_velocity, self._pair_params(), self._flags, self._body(), self._domain(), self._constants())
         self.step += steps_done
         origin_step, origin_time = self._time_origin
         self.time = origin_time + (self.step - origin_step) * self.dt
@@ -324,8 +329,9 @@ class Simulation:
         return self.wall_force_per_particle.sum(axis=0)
 
     def wall_contacts(self):
-        """Boolean (N,): particle in contact with the wall."""
-        return self.wall_hi[:, BONDED] != 0
+        """Boolean (N,): particle in contact with a wall."""
+        n = self.radii.shape[0]
+        return np.any(self.wall_hi[:, BONDED].reshape(-1, n) != 0, axis=0)
 
     @property
     def bond_break_events(self) -> int:
@@ -391,5 +397,10 @@ class Simulation:
         self.pair_i, self.pair_j = i[order], j[order]
         self.pair_hf, self.pair_hi = hf[order].copy(), hi[order].copy()
         if "wall_history_f" in contacts:
-            self.wall_hf = np.array(contacts["wall_history_f"], dtype=np.float64).reshape(n, N_FLOAT)
-            self.wall_hi = np.array(contacts["wall_history_i"], dtype=np.int64).reshape(n, N_INT)
+            rows = self.wall_hf.shape[0]
+            wall_hf = np.asarray(contacts["wall_history_f"], dtype=np.float64)
+            if wall_hf.size != rows * N_FLOAT:
+                raise InputError(f"contacts: wall history for {wall_hf.size // N_FLOAT} contacts, this simulation "
+                                 f"has {rows} (one per particle and wall)")
+            self.wall_hf = wall_hf.reshape(rows, N_FLOAT).copy()
+            self.wall_hi = np.array(contacts["wall_history_i"], dtype=np.int64).reshape(rows, N_INT)

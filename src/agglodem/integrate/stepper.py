@@ -7,8 +7,11 @@ One step:
      (see kick_drift), rebuild the list;
   3. pair forces (prange over blocks of pairs): each pair writes its own force and
      torques and updates its own history row, with half-step velocities (SPEC 5);
-  4. gather and kick (prange over particles): sum the pair terms in the fixed order
-     of the CSR index, add the wall contact and body forces, v += dt/2 a.
+  4. wall forces (prange over blocks of particles, per wall): the same for each
+     particle-wall contact;
+  5. gather and kick (prange over particles): sum the pair terms in the fixed order
+     of the CSR index, add the wall terms and body forces, v += dt/2 a.
+Pair and wall contacts run the one contact-model composition, physics/contact/compose.py.
 No atomics and a fixed summation order: results do not depend on the thread count.
 All quantities SI.
 """
@@ -21,13 +24,12 @@ from numba import njit, prange
 
 from .._jit import INLINE, JIT, JIT_UNCACHED, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
-from ..physics.contact.model import (apply_contact, begin_contact, contact_constants, contact_finish,
-                                     damped_contact_force, invert_jkr, jkr_state, lever_arm, normal_state,
-                                     prepare_from_state)
-from ..physics.contact.tangential import (cap_at_sliding_limit, mindlin_increment, peeling_increment,
-                                          sliding_limit_eq8, sliding_limit_needs_eq7)
-from ..state.contacts import (BONDED, BRANCH, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING, T_2STAR,
-                              T_STAR, U_X, U_Y, U_Z)
+from ..physics.contact.compose import (BLOCK, FORCE_X, FORCE_Y, FORCE_Z, N_STAGE, NX, NY, NZ, TANGENTIAL_X,
+                                       TANGENTIAL_Y, TANGENTIAL_Z, begin_contact, contact_constants, evaluate_block,
+                                       lever_arm, normal_state, stage_contact)
+from ..physics.contact.normal import jkr_root
+from ..physics.walls import wall_parameters_of
+from ..state.contacts import BONDED
 
 STATUS_DONE = 0
 STATUS_NON_FINITE = 2
@@ -52,11 +54,10 @@ class BodyForces(NamedTuple):
 
 
 class UniformConstants(NamedTuple):
-    """Per-contact constants shared by every contact when all spheres are alike.
+    """Per-pair constants shared by every pair when all spheres are alike.
 
-    `uniform` False: the kernels form them per contact from the radii and masses.
-    Pair: R* [m], m* [kg], P_c [N], a0 [m], break and maximum-tension overlaps [m];
-    wall_*: the same for a particle-wall contact (R* = R, m* = m).
+    `uniform` False: the pair loop forms them per pair from the radii and masses.
+    R* [m], m* [kg], P_c [N], a0 [m], break and maximum-tension overlaps [m].
     """
 
     uniform: bool
@@ -66,22 +67,17 @@ class UniformConstants(NamedTuple):
     zero_load_radius: float
     break_overlap: float
     max_tension_overlap: float
-    wall_pull_off: float
-    wall_zero_load_radius: float
-    wall_break_overlap: float
-    wall_max_tension_overlap: float
 
 
-def uniform_constants(radii, masses, pair_params, wall_params, flags):
+def uniform_constants(radii, masses, pair_params, flags):
     """`UniformConstants` for these spheres (uniform only if all radii and masses are equal)."""
     uniform = radii.size > 0 and bool(np.all(radii == radii[0]) and np.all(masses == masses[0]))
     if not uniform:
-        return UniformConstants(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return UniformConstants(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     r, m = float(radii[0]), float(masses[0])
     r_red, m_red = r * r / (r + r), m * m / (m + m)
     pc = contact_constants(pair_params.surface_energy, r, r, r_red, pair_params.effective_modulus, flags)
-    wc = contact_constants(wall_params.surface_energy, r, 0.0, r, wall_params.effective_modulus, flags)
-    return UniformConstants(True, r_red, m_red, *pc, *wc)
+    return UniformConstants(True, r_red, m_red, *pc)
 
 
 class Domain(NamedTuple):
@@ -167,26 +163,10 @@ def _farthest_from(positions, ref_positions, active, cx, cy, cz):
 #: pair (one row read per neighbour, not three arrays): force on i [N], torque on i and on j [N m].
 FORCE, TORQUE_I, TORQUE_J = 0, 3, 6
 N_PAIR_TERMS = 9
-#: Pairs per block of the pair loop: a block's stage data (61 x 128 floats) stay in L1/L2.
-PAIR_BLOCK = 128
-# Rows of a block's stage data (one column per contact, so that a pass reads each quantity
-# contiguously and vectorises): geometry, the pair's constants, its history, ...
-(_OVERLAP, _NX, _NY, _NZ, _VCX, _VCY, _VCZ, _ARM_I, _ARM_J, _FORMED, _R_RED, _M_RED, _P_C, _A0,
- _MAX_TENSION, _ROOT, _FT_X, _FT_Y, _FT_Z, _U_X, _U_Y, _U_Z, _PEELED) = range(23)
-# ... `contact_prepare`'s values, ...
-_PREPARED = 23
-(_P, _F_DN, _VT_X, _VT_Y, _VT_Z, _FR_X, _FR_Y, _FR_Z, _UR_X, _UR_Y, _UR_Z, _RADICAND, _A_T) = range(
-    _PREPARED, _PREPARED + 13)
-# ... the tangential step where a vectorised pass took it (_STEP): spring F_t, force on i, tangential
-# force on i, and after peeling the new u, T*, T**, branch and sliding flag ...
-(_STEP, _FS_X, _FS_Y, _FS_Z, _FI_X, _FI_Y, _FI_Z, _FTI_X, _FTI_Y, _FTI_Z, _NEW_U_X, _NEW_U_Y, _NEW_U_Z,
- _NEW_T_STAR, _NEW_T_2STAR, _NEW_BRANCH, _NEW_SLIDING) = range(_PREPARED + 13, _PREPARED + 30)
-# ... and the history that step reads (copied in only for the blocks that take it).
-(_T_STAR, _T_2STAR, _BRANCH, _P_PREV) = range(_PREPARED + 30, _PREPARED + 34)
-_N_STAGE = _PREPARED + 34
-# _STEP: the contact's tangential step is left to `contact_finish`, or was taken while peeling, or
-# after peeling (Mindlin-Deresiewicz with Eq. 8's sliding limit)
-_STEP_SCALAR, _STEP_PEELING, _STEP_MINDLIN = 0.0, 1.0, 2.0
+#: Columns of the per-contact terms of the wall loop, one row per (wall, particle): force on the
+#: particle [N], torque on it [N m], and 1 where the contact was evaluated this step.
+WALL_FORCE, WALL_TORQUE, WALL_TOUCHED = 0, 3, 6
+N_WALL_TERMS = 7
 
 
 @njit(**INLINE)
@@ -223,122 +203,28 @@ def contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas):
             velocities[i, 2] - velocities[j, 2] + wx * ny - wy * nx)
 
 
+@njit(**JIT)
+def max_normal_stiffness(positions, radii, masses, pair_i, pair_j, hi, params, flags):
+    """Largest k_n = dP/dalpha [N/m] of the bonded pairs, by the model's normal law (a set-up check)."""
+    k_max = 0.0
+    for p in range(pair_i.shape[0]):
+        if hi[p, BONDED] == 0:
+            continue
+        i, j = pair_i[p], pair_j[p]
+        dx, dy, dz, dist, overlap = pair_separation(i, j, positions, radii)
+        r_red = radii[i] * radii[j] / (radii[i] + radii[j])
+        p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
+                                              params.effective_modulus, flags)
+        t = jkr_root(overlap * r_red / (a0 * a0)) if p_c > 0.0 else 0.0
+        a, p_el, k_n = normal_state(t, overlap, r_red, p_c, a0, params.effective_modulus)
+        k_max = max(k_max, k_n)
+    return k_max
+
+
 @njit(**INLINE)
 def _no_force(p, terms):
     for c in range(N_PAIR_TERMS):
         terms[p, c] = 0.0
-
-
-@njit(**INLINE)
-def _prepare_into(stage, k, a, p, k_n, params, flags):
-    """`prepare_from_state` for contact k of a block, from its stage column into it."""
-    (p, f_dn, vtx, vty, vtz, fx, fy, fz, ux, uy, uz, radicand, a_t) = prepare_from_state(
-        a, p, k_n, stage[_OVERLAP, k], stage[_NX, k], stage[_NY, k], stage[_NZ, k], stage[_VCX, k],
-        stage[_VCY, k], stage[_VCZ, k], stage[_FT_X, k], stage[_FT_Y, k], stage[_FT_Z, k], stage[_U_X, k],
-        stage[_U_Y, k], stage[_U_Z, k], stage[_PEELED, k] != 0.0, stage[_R_RED, k], stage[_M_RED, k],
-        stage[_P_C, k], stage[_MAX_TENSION, k], params, flags)
-    stage[_P, k] = p
-    stage[_F_DN, k] = f_dn
-    stage[_VT_X, k] = vtx
-    stage[_VT_Y, k] = vty
-    stage[_VT_Z, k] = vtz
-    stage[_FR_X, k] = fx
-    stage[_FR_Y, k] = fy
-    stage[_FR_Z, k] = fz
-    stage[_UR_X, k] = ux
-    stage[_UR_Y, k] = uy
-    stage[_UR_Z, k] = uz
-    stage[_RADICAND, k] = radicand
-    stage[_A_T, k] = a_t
-
-
-@njit(**INLINE)
-def _peeling_step_into(stage, k, dt, params, flags):
-    """`contact_finish` for contact k of a block if it is peeling and stays so through the step.
-
-    Sets `_STEP` (peeling: this is its step; scalar: `contact_finish` must run) and
-    the new spring force, force on i and tangential force. No branch: vectorises.
-    """
-    fx, fy, fz, k_t, peeling = _peeling_increment_at(stage, k, dt, params, flags)
-    _store_step(stage, k, _STEP_PEELING if peeling else _STEP_SCALAR, fx, fy, fz, k_t, False, params)
-
-
-@njit(**INLINE)
-def _peeling_increment_at(stage, k, dt, params, flags):
-    """The peeling step of contact k of a block: (F_t [N] (3), k_t [N/m], whether it applies).
-
-    It applies where the bond has not peeled, peels before and after the increment,
-    and no sliding limit acts while peeling.
-    """
-    fx, fy, fz, radicand, k_t = peeling_increment(
-        stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k], stage[_A_T, k], stage[_VT_X, k] * dt,
-        stage[_VT_Y, k] * dt, stage[_VT_Z, k] * dt, stage[_P, k], stage[_P_C, k], params.effective_modulus,
-        params.effective_shear_modulus)
-    peeling = (stage[_PEELED, k] == 0.0 and stage[_RADICAND, k] > 0.0 and radicand > 0.0
-               and not flags.slide_during_peeling)
-    return fx, fy, fz, k_t, peeling
-
-
-@njit(**INLINE)
-def _store_step(stage, k, step, fx, fy, fz, k_t, sliding, params):
-    """Store a vectorised pass's step of contact k: `_STEP`, the spring F_t and the damped forces."""
-    fix, fiy, fiz, ftx, fty, ftz = damped_contact_force(
-        stage[_NX, k], stage[_NY, k], stage[_NZ, k], stage[_P, k], stage[_F_DN, k], fx, fy, fz,
-        stage[_VT_X, k], stage[_VT_Y, k], stage[_VT_Z, k], k_t, sliding, stage[_M_RED, k], params.damping)
-    stage[_STEP, k] = step
-    stage[_FS_X, k] = fx
-    stage[_FS_Y, k] = fy
-    stage[_FS_Z, k] = fz
-    stage[_FI_X, k] = fix
-    stage[_FI_Y, k] = fiy
-    stage[_FI_Z, k] = fiz
-    stage[_FTI_X, k] = ftx
-    stage[_FTI_Y, k] = fty
-    stage[_FTI_Z, k] = ftz
-
-
-@njit(**INLINE)
-def _tangential_step_into(stage, k, dt, params, flags):
-    """`contact_finish` for contact k of a block wherever no branch is needed, for blocks of peeled bonds.
-
-    Computes the step of a bond that keeps peeling and the Mindlin-Deresiewicz
-    step (after peeling, or once peeling is complete before the increment), and
-    keeps the one the contact takes: `_STEP` says which, or `_STEP_SCALAR` where
-    `contact_finish` must run (peeling ends during the step, sliding while
-    peeling, Eq. 7's limit, which needs a power). No branch: vectorises.
-    """
-    g_star, mu = params.effective_shear_modulus, params.friction
-    p, p_c, a_t = stage[_P, k], stage[_P_C, k], stage[_A_T, k]
-    fx, fy, fz = stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k]
-    dx, dy, dz = stage[_VT_X, k] * dt, stage[_VT_Y, k] * dt, stage[_VT_Z, k] * dt
-    peeled = stage[_PEELED, k] != 0.0
-    # peeling that goes on through the step (no sliding limit)
-    pfx, pfy, pfz, pk_t, peeling = _peeling_increment_at(stage, k, dt, params, flags)
-    # Mindlin-Deresiewicz after peeling, or from a new loading where peeling completed before the increment
-    mindlin = (peeled or not stage[_RADICAND, k] > 0.0) and not sliding_limit_needs_eq7(
-        p, p_c, flags.continuous_sliding_limit)
-    branch = stage[_BRANCH, k] if peeled else float(LOAD)
-    p_prev = stage[_P, k] if stage[_FORMED, k] != 0.0 else stage[_P_PREV, k]  # Delta P = 0 at formation
-    (mfx, mfy, mfz, ux, uy, uz, t_star, t_2star, m_branch, mk_t, released) = mindlin_increment(
-        fx, fy, fz, stage[_UR_X, k], stage[_UR_Y, k], stage[_UR_Z, k], stage[_T_STAR, k], stage[_T_2STAR, k],
-        branch, dx, dy, dz, p, p_prev, p_c, a_t, g_star, mu)
-    mfx, mfy, mfz, sliding = cap_at_sliding_limit(mfx, mfy, mfz, sliding_limit_eq8(p, p_c, mu))
-    # released (P_e <= 0): no spring force, no sliding, a new loading next time
-    sliding = sliding and not released and not peeling
-    m_branch = float(LOAD) if sliding or released else m_branch
-    fx = pfx if peeling else (0.0 if released else mfx)
-    fy = pfy if peeling else (0.0 if released else mfy)
-    fz = pfz if peeling else (0.0 if released else mfz)
-    k_t = pk_t if peeling else (0.0 if released else mk_t)
-    _store_step(stage, k, _STEP_PEELING if peeling else (_STEP_MINDLIN if mindlin else _STEP_SCALAR), fx, fy, fz,
-                k_t, sliding, params)
-    stage[_NEW_U_X, k] = ux
-    stage[_NEW_U_Y, k] = uy
-    stage[_NEW_U_Z, k] = uz
-    stage[_NEW_T_STAR, k] = t_star
-    stage[_NEW_T_2STAR, k] = t_2star
-    stage[_NEW_BRANCH, k] = m_branch
-    stage[_NEW_SLIDING, k] = 1.0 if sliding else 0.0
 
 
 @njit(**PJIT)
@@ -346,26 +232,19 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                 terms, dt, params, flags, consts):
     """Every listed pair writes its row of `terms`: force on i, torques on i and j [N, N m] (SPEC 1, 3-5).
 
-    Pairs are taken in blocks (prange over blocks), and each block in five
-    passes: geometry, bond bookkeeping and the history into the block's stage
-    data; the JKR inversion; normal state, dashpot and `tangential_prepare`; the
-    tangential step where it needs no branch; `contact_finish` for the rest, and
-    the write-back. The third and fourth passes have no branch and read and write
-    the stage data contiguously, so LLVM vectorises them (4 contacts per
-    instruction); the others are short loop bodies whose square roots, divisions
-    and Newton steps the CPU overlaps across contacts. Every contact sees the same
-    operations in the same order as in `apply_contact`: results are bit for bit
-    those of one call per contact. Updates the history rows; zeros for pairs out
-    of contact.
+    Pairs are taken in blocks (prange over blocks): the geometry, bond bookkeeping
+    and history of each pair in contact are staged, `evaluate_block` runs the
+    contact model on the block (physics/contact/compose.py), and the forces become
+    the pair's terms. Updates the history rows; zeros for pairs out of contact.
     """
     n_pairs = pair_i.shape[0]
-    e_star = params.effective_modulus
-    for b in prange((n_pairs + PAIR_BLOCK - 1) // PAIR_BLOCK):
-        stage = np.empty((_N_STAGE, PAIR_BLOCK))
-        rows = np.empty(PAIR_BLOCK, dtype=np.int64)
+    for b in prange((n_pairs + BLOCK - 1) // BLOCK):
+        stage = np.empty((N_STAGE, BLOCK))
+        rows = np.empty(BLOCK, dtype=np.int64)
+        arms = np.empty((2, BLOCK))
         m = 0
         adhesive = True  # every contact of the block: the vectorised JKR pass
-        for p in range(b * PAIR_BLOCK, min((b + 1) * PAIR_BLOCK, n_pairs)):
+        for p in range(b * BLOCK, min((b + 1) * BLOCK, n_pairs)):
             i = pair_i[p]
             j = pair_j[p]
             if not (active[i] and active[j]):
@@ -378,7 +257,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
                 _no_force(p, terms)  # no contact, no history
                 continue
             r_red, m_red, p_c, a0, brk, mxt = pair_constants(i, j, radii, masses, params, flags, consts)
-            in_contact, formed = begin_contact(hf, hi, p, overlap, p_c, brk)
+            in_contact, formed = begin_contact(hf, hi, p, overlap, p_c, brk, flags)
             if not in_contact:
                 _no_force(p, terms)
                 continue
@@ -386,99 +265,25 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             nx, ny, nz = dx * inv, dy * inv, dz * inv
             li = lever_arm(radii[i], overlap, flags.torque_arm)
             lj = lever_arm(radii[j], overlap, flags.torque_arm)
-            stage[_OVERLAP, m] = overlap
-            stage[_NX, m] = nx
-            stage[_NY, m] = ny
-            stage[_NZ, m] = nz
-            stage[_VCX, m], stage[_VCY, m], stage[_VCZ, m] = contact_velocity(i, j, nx, ny, nz, li, lj,
-                                                                              velocities, omegas)
-            stage[_ARM_I, m] = li
-            stage[_ARM_J, m] = lj
-            stage[_FORMED, m] = 1.0 if formed else 0.0
-            stage[_R_RED, m] = r_red
-            stage[_M_RED, m] = m_red
-            stage[_P_C, m] = p_c
-            stage[_A0, m] = a0
-            stage[_MAX_TENSION, m] = mxt
-            stage[_FT_X, m] = hf[p, FT_X]
-            stage[_FT_Y, m] = hf[p, FT_Y]
-            stage[_FT_Z, m] = hf[p, FT_Z]
-            stage[_U_X, m] = hf[p, U_X]
-            stage[_U_Y, m] = hf[p, U_Y]
-            stage[_U_Z, m] = hf[p, U_Z]
-            stage[_PEELED, m] = 1.0 if hi[p, PEELED] != 0 else 0.0
+            vcx, vcy, vcz = contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas)
+            arms[0, m] = li
+            arms[1, m] = lj
             adhesive = adhesive and p_c > 0.0
-            rows[m] = p
-            m += 1
-        for k in range(m):
-            if stage[_P_C, k] > 0.0:
-                invert_jkr(hf, rows[k], stage[_OVERLAP, k], stage[_R_RED, k], stage[_A0, k])
-                stage[_ROOT, k] = hf[rows[k], JKR_ROOT]
-        if adhesive:
-            for k in range(m):  # vectorised: no branch, contiguous columns
-                a, p_el, k_n = jkr_state(stage[_ROOT, k], stage[_P_C, k], stage[_A0, k], e_star)
-                _prepare_into(stage, k, a, p_el, k_n, params, flags)
-        else:
-            for k in range(m):  # some non-adhesive contact (Hertz): scalar
-                a, p_el, k_n = normal_state(stage[_ROOT, k], stage[_OVERLAP, k], stage[_R_RED, k],
-                                            stage[_P_C, k], stage[_A0, k], e_star)
-                _prepare_into(stage, k, a, p_el, k_n, params, flags)
-        # The tangential step, vectorised: where most bonds of the block peel, for those that keep
-        # peeling; where most are past peeling (a broken-up agglomerate), also for the
-        # Mindlin-Deresiewicz step. `contact_finish` takes the rest.
-        n_peeled = 0
-        for k in range(m):
-            n_peeled += 1 if stage[_PEELED, k] != 0.0 else 0
-        if 2 * n_peeled < m:
-            for k in range(m):
-                _peeling_step_into(stage, k, dt, params, flags)
-        else:
-            for k in range(m):
-                p = rows[k]
-                stage[_T_STAR, k] = hf[p, T_STAR]
-                stage[_T_2STAR, k] = hf[p, T_2STAR]
-                stage[_BRANCH, k] = hi[p, BRANCH]
-                stage[_P_PREV, k] = hf[p, P_PREV]
-            for k in range(m):
-                _tangential_step_into(stage, k, dt, params, flags)
+            m = stage_contact(stage, rows, m, p, overlap, nx, ny, nz, vcx, vcy, vcz, formed, r_red, m_red, p_c,
+                              a0, mxt, hf, hi)
+        evaluate_block(stage, rows, m, adhesive, hf, hi, dt, params, flags)
         for k in range(m):
             p = rows[k]
-            if stage[_FORMED, k] != 0.0:
-                hf[p, P_PREV] = stage[_P, k]  # Delta P = 0 at formation
-            nx, ny, nz = stage[_NX, k], stage[_NY, k], stage[_NZ, k]
-            step = stage[_STEP, k]
-            if step != _STEP_SCALAR:
-                # what contact_finish writes for it (while peeling, u, T*, T** and the branch do not change)
-                hf[p, FT_X] = stage[_FS_X, k]
-                hf[p, FT_Y] = stage[_FS_Y, k]
-                hf[p, FT_Z] = stage[_FS_Z, k]
-                hf[p, P_PREV] = stage[_P, k]
-                hi[p, SLIDING] = 0
-                if step == _STEP_MINDLIN:
-                    hf[p, U_X] = stage[_NEW_U_X, k]
-                    hf[p, U_Y] = stage[_NEW_U_Y, k]
-                    hf[p, U_Z] = stage[_NEW_U_Z, k]
-                    hf[p, T_STAR] = stage[_NEW_T_STAR, k]
-                    hf[p, T_2STAR] = stage[_NEW_T_2STAR, k]
-                    hi[p, BRANCH] = np.int64(stage[_NEW_BRANCH, k])
-                    hi[p, PEELED] = 1
-                    hi[p, SLIDING] = 1 if stage[_NEW_SLIDING, k] != 0.0 else 0
-                fx, fy, fz = stage[_FI_X, k], stage[_FI_Y, k], stage[_FI_Z, k]
-                tx, ty, tz = stage[_FTI_X, k], stage[_FTI_Y, k], stage[_FTI_Z, k]
-            else:
-                fx, fy, fz, tx, ty, tz, p_el = contact_finish(
-                    hf, hi, p, nx, ny, nz, stage[_P, k], stage[_F_DN, k], stage[_VT_X, k], stage[_VT_Y, k],
-                    stage[_VT_Z, k], stage[_FR_X, k], stage[_FR_Y, k], stage[_FR_Z, k], stage[_UR_X, k],
-                    stage[_UR_Y, k], stage[_UR_Z, k], stage[_RADICAND, k], stage[_A_T, k],
-                    stage[_M_RED, k], stage[_P_C, k], dt, params, flags)
+            nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
+            tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
             # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
             cx = ny * tz - nz * ty
             cy = nz * tx - nx * tz
             cz = nx * ty - ny * tx
-            li, lj = stage[_ARM_I, k], stage[_ARM_J, k]
-            terms[p, FORCE] = fx
-            terms[p, FORCE + 1] = fy
-            terms[p, FORCE + 2] = fz
+            li, lj = arms[0, k], arms[1, k]
+            terms[p, FORCE] = stage[FORCE_X, k]
+            terms[p, FORCE + 1] = stage[FORCE_Y, k]
+            terms[p, FORCE + 2] = stage[FORCE_Z, k]
             terms[p, TORQUE_I] = li * cx
             terms[p, TORQUE_I + 1] = li * cy
             terms[p, TORQUE_I + 2] = li * cz
@@ -488,12 +293,79 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
 
 
 @njit(**PJIT)
-def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                csr_start, csr_entries, terms,
-                wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, second_kick):
-    """Sum forces per particle, add wall and body forces, second half kick.
+def wall_forces(positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi, wall_terms, dt,
+                flags):
+    """Every (wall, particle) contact writes its row w n + i of `wall_terms` (SPEC 1, 3-5).
 
-    The pair terms are summed in the fixed order of the CSR index.
+    A wall is a plane: a point p_w on it, its unit normal n_w (into the free
+    half-space) and its contact parameters (`walls`, a `WallTable`). A particle
+    touches it where alpha = R_i - (x_i - p_w) . n_w >= 0, or while bonded to it;
+    the contact normal from the particle to the wall is -n_w, R* = R_i, m* = m_i.
+    The same composition as the pair loop's (`evaluate_block`), a block of
+    particles at a time.
+    """
+    n = positions.shape[0]
+    n_blocks = (n + BLOCK - 1) // BLOCK
+    for b in prange(walls.point.shape[0] * n_blocks):
+        w = b // n_blocks
+        params = wall_parameters_of(walls, w)
+        px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
+        nx, ny, nz = -walls.normal[w, 0], -walls.normal[w, 1], -walls.normal[w, 2]
+        stage = np.empty((N_STAGE, BLOCK))
+        rows = np.empty(BLOCK, dtype=np.int64)
+        arms = np.empty(BLOCK)
+        m = 0
+        adhesive = True
+        start = (b - w * n_blocks) * BLOCK
+        for i in range(start, min(start + BLOCK, n)):
+            row = w * n + i
+            wall_terms[row, WALL_TOUCHED] = 0.0
+            if not active[i]:
+                continue
+            # alpha = R - d, d the distance of the centre from the plane (along n_w = -n)
+            overlap = radii[i] + ((positions[i, 0] - px) * nx + (positions[i, 1] - py) * ny
+                                  + (positions[i, 2] - pz) * nz)
+            if not (overlap >= 0.0 or wall_hi[row, BONDED] != 0):
+                continue
+            wall_terms[row, WALL_TOUCHED] = 1.0
+            p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], 0.0, radii[i],
+                                                  params.effective_modulus, flags)
+            in_contact, formed = begin_contact(wall_hf, wall_hi, row, overlap, p_c, brk, flags)
+            if not in_contact:
+                for c in range(WALL_TOUCHED):
+                    wall_terms[row, c] = 0.0
+                continue
+            li = lever_arm(radii[i], overlap, flags.torque_arm)
+            # v_c = v_i + l_i w_i x n: the wall is at rest
+            wx, wy, wz = li * omegas[i, 0], li * omegas[i, 1], li * omegas[i, 2]
+            vcx = velocities[i, 0] + (wy * nz - wz * ny)
+            vcy = velocities[i, 1] + (wz * nx - wx * nz)
+            vcz = velocities[i, 2] + (wx * ny - wy * nx)
+            arms[m] = li
+            adhesive = adhesive and p_c > 0.0
+            m = stage_contact(stage, rows, m, row, overlap, nx, ny, nz, vcx, vcy, vcz, formed, radii[i], masses[i],
+                              p_c, a0, mxt, wall_hf, wall_hi)
+        evaluate_block(stage, rows, m, adhesive, wall_hf, wall_hi, dt, params, flags)
+        for k in range(m):
+            row = rows[k]
+            tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
+            li = arms[k]
+            wall_terms[row, WALL_FORCE] = stage[FORCE_X, k]
+            wall_terms[row, WALL_FORCE + 1] = stage[FORCE_Y, k]
+            wall_terms[row, WALL_FORCE + 2] = stage[FORCE_Z, k]
+            # M = l_i n x F_t
+            wall_terms[row, WALL_TORQUE] = li * (ny * tz - nz * ty)
+            wall_terms[row, WALL_TORQUE + 1] = li * (nz * tx - nx * tz)
+            wall_terms[row, WALL_TORQUE + 2] = li * (nx * ty - ny * tx)
+
+
+@njit(**PJIT)
+def gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, second_kick):
+    """Sum forces per particle, add the wall contacts and body forces, second half kick.
+
+    The pair terms are summed in the fixed order of the CSR index, then the wall
+    terms in the order of the walls. wall_force: the force on the walls [N], per particle.
     Returns the number of particles whose state became non-finite.
     `second_kick` False evaluates accelerations only (start of a stage).
     """
@@ -524,33 +396,20 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, iner
             mx += terms[p, t]
             my += terms[p, t + 1]
             mz += terms[p, t + 2]
-        if wall_on:
-            overlap = radii[i] - positions[i, 2]
-            if overlap >= 0.0 or wall_hi[i, BONDED] != 0:
-                li = lever_arm(radii[i], overlap, flags.torque_arm)
-                # n = (0, 0, -1): v_c = v_i + l_i w_i x n
-                vcx = velocities[i, 0] - li * omegas[i, 1]
-                vcy = velocities[i, 1] + li * omegas[i, 0]
-                vcz = velocities[i, 2]
-                if consts.uniform:
-                    p_c, a0, brk, mxt = (consts.wall_pull_off, consts.wall_zero_load_radius,
-                                         consts.wall_break_overlap, consts.wall_max_tension_overlap)
-                else:
-                    p_c, a0, brk, mxt = contact_constants(wall_params.surface_energy, radii[i], 0.0, radii[i],
-                                                          wall_params.effective_modulus, flags)
-                wx, wy, wz, tx, ty, tz, p_el = apply_contact(
-                    wall_hf, wall_hi, i, overlap, 0.0, 0.0, -1.0, vcx, vcy, vcz,
-                    radii[i], masses[i], p_c, a0, brk, mxt, dt, wall_params, flags,
-                )
+        n_walls = wall_terms.shape[0] // n
+        for w in range(n_walls):
+            row = w * n + i
+            if wall_terms[row, WALL_TOUCHED] != 0.0:
+                wx, wy, wz = wall_terms[row, WALL_FORCE], wall_terms[row, WALL_FORCE + 1], wall_terms[row, WALL_FORCE + 2]
                 fx += wx
                 fy += wy
                 fz += wz
-                wall_force[i, 0] = -wx
-                wall_force[i, 1] = -wy
-                wall_force[i, 2] = -wz
-                # M = l_i n x F_t with n = (0, 0, -1)
-                mx += li * ty
-                my -= li * tx
+                wall_force[i, 0] -= wx
+                wall_force[i, 1] -= wy
+                wall_force[i, 2] -= wz
+                mx += wall_terms[row, WALL_TORQUE]
+                my += wall_terms[row, WALL_TORQUE + 1]
+                mz += wall_terms[row, WALL_TORQUE + 2]
         m = masses[i]
         ax = fx / m + body.gx
         ay = fy / m + body.gy
@@ -611,17 +470,20 @@ def _term_table(n_pairs):
 @njit(**JIT_UNCACHED)
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
-            wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
-            pair_params, wall_params, flags, wall_on, body, domain, consts):
+            walls, wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
+            pair_params, flags, body, domain, consts):
     """Run up to n_steps velocity-Verlet steps from step number `step`.
 
-    The same code runs on any number of threads (prange pair loop, then the CSR
-    gather in a fixed order): results are bit-identical whatever the thread count.
+    The same code runs on any number of threads (prange pair and wall loops, then
+    the CSR gather in a fixed order): results are bit-identical whatever the thread count.
+    walls: a `WallTable` (no rows: no wall); wall_hf, wall_hi: one history row per
+    (wall, particle), row w n + i.
 
     Returns (status, steps_done, n_bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
     n_rebuilds, dropped_breaks); the list arrays are new objects after a rebuild.
     """
     terms = _term_table(pair_i.shape[0])
+    wall_terms = np.zeros((walls.point.shape[0] * positions.shape[0], N_WALL_TERMS))
     n_rebuilds = 0
     dropped = 0
     for k in range(n_steps):
@@ -637,9 +499,11 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
                 terms = _term_table(pair_i.shape[0])
         pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                     terms, dt, pair_params, flags, consts)
-        bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                          csr_start, csr_entries, terms,
-                          wall_hf, wall_hi, wall_force, dt, wall_params, flags, wall_on, body, consts, True)
+        if wall_terms.shape[0] > 0:
+            wall_forces(positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi, wall_terms,
+                        dt, flags)
+        bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                          csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, True)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
                     n_rebuilds, dropped)
@@ -647,20 +511,23 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
 
 
 def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                    pair_i, pair_j, hf, hi, csr_start, csr_entries, wall_hf, wall_hi, wall_force,
-                    pair_params, wall_params, flags, wall_on, body, consts):
+                    pair_i, pair_j, hf, hi, csr_start, csr_entries, walls, wall_hf, wall_hi, wall_force,
+                    pair_params, flags, body, consts):
     """Accelerations at the start of a stage, with zero slip (dt = 0: no history increment).
 
     Bonds form where alpha >= 0; damping acts on the current velocities.
     Returns (number of non-finite particles, per-pair force on i (n_pairs, 3)).
-    Plain Python around the two kernels: it runs once a stage, and compiled it
+    Plain Python around the kernels: it runs once a stage, and compiled it
     could not be cached (a serial caller of prange kernels, `_jit.JIT_UNCACHED`).
     """
     n_pairs = pair_i.shape[0]
     terms = np.zeros((n_pairs, N_PAIR_TERMS))
+    wall_terms = np.zeros((walls.point.shape[0] * positions.shape[0], N_WALL_TERMS))
     pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 terms, 0.0, pair_params, flags, consts)
-    bad = gather_kick(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
-                      csr_start, csr_entries, terms,
-                      wall_hf, wall_hi, wall_force, 0.0, wall_params, flags, wall_on, body, consts, False)
+    if wall_terms.shape[0] > 0:
+        wall_forces(positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi, wall_terms, 0.0,
+                    flags)
+    bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                      csr_start, csr_entries, terms, wall_terms, wall_force, 0.0, body, False)
     return bad, terms[:, FORCE:FORCE + 3].copy()

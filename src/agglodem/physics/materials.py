@@ -137,9 +137,10 @@ def effective_shear_modulus(e1, nu1, e2, nu2):
 
 
 def damping_coefficient(restitution):
-    """beta = -ln e / sqrt(pi^2 + ln^2 e) (SPEC 5, Eq. 9-10); 0 for e = 1."""
-    ln_e = math.log(restitution)
-    return -ln_e / math.sqrt(math.pi**2 + ln_e**2)
+    """beta = -ln e / sqrt(pi^2 + ln^2 e) (Eqs. 9-10); 0 for e = 1 (the default damping law's ratio)."""
+    from .contact.damping import restitution_damping_ratio
+
+    return restitution_damping_ratio(restitution)
 
 
 def particle_mass(radius, density):
@@ -154,12 +155,14 @@ def rayleigh_time(radius, density, youngs_modulus, poisson_ratio):
 
 
 class ContactParameters(NamedTuple):
-    """Floats a contact kernel needs, for one kind of contact (pair or wall).
+    """Floats a contact kernel needs, for one kind of contact (pair, or one wall).
 
     effective_modulus E* [Pa], effective_shear_modulus G* [Pa], friction mu [-],
-    damping beta [-] (from e), surface_energy gamma [J/m^2] (0: Hertz-Mindlin).
+    damping: the damping law's coefficient [-] (beta from e for "restitution", Tsuji's
+    alpha(e) for "tsuji"), surface_energy gamma [J/m^2] (0: no adhesion),
+    tangential_damping_ratio: the linear spring's tangential over normal dashpot [-].
     The pull-off force P_c = 3 pi gamma R_ref is formed per contact, with R_ref
-    chosen by `ContactOptions.pull_off_radius` (SPEC 3).
+    chosen by the model's `pull_off_radius` option (docs/model.md).
     """
 
     effective_modulus: float
@@ -167,35 +170,40 @@ class ContactParameters(NamedTuple):
     friction: float
     damping: float
     surface_energy: float
+    tangential_damping_ratio: float
 
 
-def pair_parameters(material: Material, surface_energy: float | None = None) -> ContactParameters:
-    """Particle-particle contact parameters (identical materials)."""
+def contact_parameters(e1, nu1, e2, nu2, friction, restitution, surface_energy, model=None) -> ContactParameters:
+    """`ContactParameters` of bodies (E1, nu1) and (E2, nu2) under `model` (default: the paper's)."""
+    from .contact.damping import damping_law_coefficient
+
+    e_star = effective_modulus(e1, nu1, e2, nu2)
+    g_star = effective_shear_modulus(e1, nu1, e2, nu2)
+    ratio = None if model is None else model.tangential_damping_ratio
+    return ContactParameters(
+        effective_modulus=e_star,
+        effective_shear_modulus=g_star,
+        friction=float(friction),
+        damping=damping_law_coefficient(restitution, "restitution" if model is None else model.damping),
+        surface_energy=float(surface_energy),
+        # sqrt(4 G*/E*): the linear spring's dashpot is then the paper's in the Hertz limit
+        tangential_damping_ratio=math.sqrt(4.0 * g_star / e_star) if ratio is None else float(ratio),
+    )
+
+
+def pair_parameters(material: Material, surface_energy: float | None = None, model=None) -> ContactParameters:
+    """Particle-particle contact parameters (identical materials) under `model`."""
     m = material
     gamma = m.surface_energy if surface_energy is None else surface_energy
-    return ContactParameters(
-        effective_modulus=effective_modulus(m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio),
-        effective_shear_modulus=effective_shear_modulus(
-            m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio
-        ),
-        friction=float(m.friction),
-        damping=damping_coefficient(m.restitution),
-        surface_energy=float(gamma),
-    )
+    return contact_parameters(m.youngs_modulus, m.poisson_ratio, m.youngs_modulus, m.poisson_ratio, m.friction,
+                              m.restitution, gamma, model)
 
 
-def wall_parameters(material: Material) -> ContactParameters:
-    """Particle-wall contact parameters (R* = R, m* = m in the kernels)."""
+def wall_parameters(material: Material, model=None) -> ContactParameters:
+    """Particle-wall contact parameters of the material's own wall (R* = R, m* = m in the kernels)."""
     m = material
-    return ContactParameters(
-        effective_modulus=effective_modulus(m.youngs_modulus, m.poisson_ratio, m.wall_modulus, m.wall_poisson),
-        effective_shear_modulus=effective_shear_modulus(
-            m.youngs_modulus, m.poisson_ratio, m.wall_modulus, m.wall_poisson
-        ),
-        friction=float(m.wall_friction),
-        damping=damping_coefficient(m.wall_restitution),
-        surface_energy=float(m.wall_surface_energy),
-    )
+    return contact_parameters(m.youngs_modulus, m.poisson_ratio, m.wall_modulus, m.wall_poisson, m.wall_friction,
+                              m.wall_restitution, m.wall_surface_energy, model)
 
 
 RAYLEIGH_TIME_DEFAULT_S = rayleigh_time(2.5e-6, 1490.0, 1.0e8, 0.29)

@@ -41,7 +41,7 @@ from ..analysis.fragments import fragment_labels, fragment_sizes
 from ..config import check_known_keys
 from ..errors import FileFormatError, InputError
 from ..io.hdf5_state import read_state, write_state
-from ..physics.contact.model import ContactOptions
+from ..physics.contact.model import ContactModel, ContactOptions, as_model
 from ..physics.contact.normal import critical_overlap, pull_off_force, zero_load_radius
 from ..physics.materials import Material, RAYLEIGH_TIME_DEFAULT_S, pair_parameters, particle_mass, rayleigh_time
 from ..simulation import Simulation
@@ -221,7 +221,7 @@ class Agglomerate:
     positions [m], velocities [m/s], angular_velocities [rad/s]: (N, 3); radii [m]: (N,).
     contacts: `Simulation.contact_state()` (pair_i, pair_j, history_f, history_i,
     wall_history_f, wall_history_i). surface_energy: gamma [J/m^2] it was prepared with;
-    material: with that gamma; options: the contact options; seed: of the insertion.
+    material: with that gamma; model: the `ContactModel` (options: its options); seed: of the insertion.
     settings: the `PreparationSettings`; packing: measures after the pull, before the ramp
     (where SPEC 7's targets apply); log: one dict per stage (simulated time, steps, wall
     time, dt, KE/particle, D, phi, coordination, bonds, breaks). Equality is exact.
@@ -234,12 +234,17 @@ class Agglomerate:
     contacts: dict
     surface_energy: float
     material: Material
-    options: ContactOptions
+    model: ContactModel
     seed: int
     settings: PreparationSettings
     packing: dict
     log: list = field(default_factory=list)
     agglodem_version: str = __version__
+
+    @property
+    def options(self) -> ContactOptions:
+        """The contact options of the agglomerate's model."""
+        return self.model.options
 
     # -- measures --
     @property
@@ -295,13 +300,14 @@ class Agglomerate:
     def simulation(self, **kwargs) -> Simulation:
         """A `Simulation` restarted from this agglomerate with its bonds (SPEC 3).
 
-        The material carries the agglomerate's gamma and options its contact options;
+        The material carries the agglomerate's gamma, and the model is the agglomerate's;
         keyword arguments go to `Simulation` (default here: wall=False, gravity=False,
         the preparation conditions; the impact stage places it above the wall).
         """
         kwargs.setdefault("wall", False)
         kwargs.setdefault("gravity", False)
-        kwargs.setdefault("options", self.options)
+        if "options" not in kwargs:
+            kwargs.setdefault("model", self.model)
         return Simulation(self.positions, self.radii, self.velocities,
                           self.material.with_surface_energy(self.surface_energy),
                           angular_velocities=self.angular_velocities,
@@ -324,6 +330,7 @@ class Agglomerate:
                 "seed": np.int64(self.seed),
                 "material": asdict(self.material),
                 "contact_options": self.options.to_dict(),
+                "contact_model": self.model.to_dict(),
                 "preparation_settings": self.settings.to_dict(),
                 "packing": self.packing,
                 "preparation_log": self.log,
@@ -340,9 +347,9 @@ class Agglomerate:
         return (all(_same_array(getattr(self, a), getattr(other, a)) for a in arrays)
                 and set(self.contacts) == set(other.contacts)
                 and all(_same_array(self.contacts[k], other.contacts[k]) for k in self.contacts)
-                and (self.surface_energy, self.material, self.options, self.seed, self.settings, self.packing,
+                and (self.surface_energy, self.material, self.model, self.seed, self.settings, self.packing,
                      self.log, self.agglodem_version)
-                == (other.surface_energy, other.material, other.options, other.seed, other.settings,
+                == (other.surface_energy, other.material, other.model, other.seed, other.settings,
                     other.packing, other.log, other.agglodem_version))
 
     def __repr__(self):
@@ -376,7 +383,9 @@ def load_agglomerate(path) -> Agglomerate:
         raise FileFormatError(f"{path}: agglomerate file lacks {missing}")
     try:
         material = Material.from_dict(attrs["material"])
-        options = ContactOptions.from_dict(attrs["contact_options"])
+        # files from before the model slots hold the default model's options only
+        model = (ContactModel.from_dict(attrs["contact_model"]) if "contact_model" in attrs
+                 else as_model(options=ContactOptions.from_dict(attrs["contact_options"])))
         settings = PreparationSettings.from_dict(attrs["preparation_settings"])
     except InputError as exc:
         raise FileFormatError(f"{path}: {exc}") from exc
@@ -384,7 +393,7 @@ def load_agglomerate(path) -> Agglomerate:
         positions=arrays["positions"], radii=arrays["radii"], velocities=arrays["velocities"],
         angular_velocities=arrays["angular_velocities"],
         contacts={k: groups["contacts"][k] for k in _CONTACT_KEYS},
-        surface_energy=float(attrs["surface_energy_j_m2"]), material=material, options=options,
+        surface_energy=float(attrs["surface_energy_j_m2"]), material=material, model=model,
         seed=int(attrs["seed"]), settings=settings, packing=attrs["packing"], log=attrs["preparation_log"],
         agglodem_version=str(attrs["prepared_with_agglodem_version"]),
     )
@@ -522,7 +531,12 @@ def _ke_per_particle(sim):
     return sum(sim.kinetic_energy()) / sim.radii.size
 
 
-def pack(n_particles, radius, *, seed, material, options, settings, progress=False, threads=None) -> _Packing:
+def _packing_gamma(settings, model):
+    """gamma_pack [J/m^2]: the settings' value, or 0 for a model without adhesion."""
+    return settings.packing_surface_energy if model.adhesive else 0.0
+
+
+def pack(n_particles, radius, *, seed, material, model, settings, progress=False, threads=None) -> _Packing:
     """Stages 1-2: insertion and the centripetal pull at gamma_pack (SPEC 7.1-7.2)."""
     s = settings
     rng = np.random.default_rng(seed)
@@ -534,8 +548,8 @@ def pack(n_particles, radius, *, seed, material, options, settings, progress=Fal
             **_measures(positions, radii, np.zeros(0, np.int64), np.zeros(0, np.int64))}]
 
     sim = Simulation(positions, radii, np.zeros((n_particles, 3)),
-                     material.with_surface_energy(s.packing_surface_energy), wall=False, gravity=False,
-                     dt=preparation_time_step(0.0, radius, material), options=options,
+                     material.with_surface_energy(_packing_gamma(s, model)), wall=False, gravity=False,
+                     dt=preparation_time_step(0.0, radius, material), model=model,
                      skin=s.skin_fraction * radius, threads=threads)
     mark = _mark(sim)
     sim.centripetal_acceleration = s.centripetal_acceleration
@@ -576,16 +590,16 @@ def _ramp_value(start, end, s):
     return start + (end - start) * s
 
 
-def finish(packing: _Packing, surface_energy, *, seed, material, options, settings, progress=False,
+def finish(packing: _Packing, surface_energy, *, seed, material, model, settings, progress=False,
            threads=None) -> Agglomerate:
     """Stages 3-5 for one gamma, from a packing: ramp, relaxation, quiet check (SPEC 7.3)."""
     s = settings
     radius = float(packing.radii.min())
-    g_pack = s.packing_surface_energy
+    g_pack = _packing_gamma(s, model)
     dt = preparation_time_step(max(g_pack, surface_energy), radius, material, s.min_steps_per_bond_period)
     sim = Simulation(packing.positions, packing.radii, packing.velocities, material.with_surface_energy(g_pack),
                      angular_velocities=packing.angular_velocities, wall=False, gravity=False, dt=dt,
-                     options=options, skin=s.skin_fraction * radius, threads=threads,
+                     model=model, skin=s.skin_fraction * radius, threads=threads,
                      contacts={k: np.array(v, copy=True) for k, v in packing.contacts.items()})
     sim.centripetal_centre = np.zeros(3)
     sim.centripetal_acceleration = s.centripetal_acceleration
@@ -643,7 +657,7 @@ def finish(packing: _Packing, surface_energy, *, seed, material, options, settin
     return Agglomerate(
         positions=sim.positions.copy(), radii=sim.radii.copy(), velocities=sim.velocities.copy(),
         angular_velocities=sim.angular_velocities.copy(), contacts=state, surface_energy=float(surface_energy),
-        material=material.with_surface_energy(surface_energy), options=options, seed=int(seed), settings=s,
+        material=material.with_surface_energy(surface_energy), model=model, seed=int(seed), settings=s,
         packing=dict(packing.measures), log=[*packing.log, *log],
     )
 
@@ -670,7 +684,7 @@ def check_surface_energies(surface_energy):
     return single, out
 
 
-def _check_common(n_particles, diameter, seed, material, options, settings):
+def _check_common(n_particles, diameter, seed, material, options, model, settings):
     if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)) or n_particles < 2:
         raise InputError(f"n_particles must be an integer >= 2, got {n_particles!r}")
     if isinstance(diameter, bool) or not isinstance(diameter, (int, float)) or not (math.isfinite(diameter)
@@ -681,25 +695,26 @@ def _check_common(n_particles, diameter, seed, material, options, settings):
     material = Material() if material is None else material
     if not isinstance(material, Material):
         raise InputError("material must be an agglodem Material")
-    options = ContactOptions() if options is None else options
-    if not isinstance(options, ContactOptions):
-        raise InputError("options must be an agglodem ContactOptions")
+    model = as_model(model, options)
     settings = PreparationSettings() if settings is None else settings
     if not isinstance(settings, PreparationSettings):
         raise InputError("settings must be a PreparationSettings")
-    return int(n_particles), float(diameter), int(seed), material, options, settings
+    return int(n_particles), float(diameter), int(seed), material, model, settings
 
 
 def iter_family(surface_energies, *, n_particles=5000, diameter=5e-6, seed=0, material=None, options=None,
-                settings=None, progress=False, threads=None) -> Iterator[Agglomerate]:
+                model=None, settings=None, progress=False, threads=None) -> Iterator[Agglomerate]:
     """One packing, then yield one gamma-ramped agglomerate per surface energy, as each is done.
 
     Arguments as for `build_agglomerate`; `surface_energies` a sequence of gamma [J/m^2].
     """
     _, gammas = check_surface_energies(surface_energies)
-    n, diameter, seed, material, options, settings = _check_common(n_particles, diameter, seed, material, options,
-                                                                   settings)
-    common = dict(seed=seed, material=material, options=options, settings=settings, progress=progress,
+    n, diameter, seed, material, model, settings = _check_common(n_particles, diameter, seed, material, options,
+                                                                 model, settings)
+    if max(gammas) > 0 and not model.adhesive:
+        raise InputError(f"the normal law {model.normal!r} has no adhesion: build with surface energy 0, or use "
+                         f"the normal law 'jkr'")
+    common = dict(seed=seed, material=material, model=model, settings=settings, progress=progress,
                   threads=threads)
 
     def members():
@@ -716,16 +731,17 @@ def build_family(surface_energies, **kwargs) -> list[Agglomerate]:
 
 
 def build_agglomerate(n_particles=5000, diameter=5e-6, *, surface_energy, seed=0, material=None, options=None,
-                      settings=None, progress=False, threads=None):
+                      model=None, settings=None, progress=False, threads=None):
     """Prepare an agglomerate of `n_particles` primaries of `diameter` [m] (SPEC 7).
 
     surface_energy: gamma [J/m^2] in [0, 10], or a sequence of them for a family: one
     packing, then one ramped agglomerate per gamma (returns a list, in the order given).
     seed: of the random insertion. material: `Material` (its surface_energy is replaced by
-    gamma); options: `ContactOptions`; settings: `PreparationSettings`; progress: tqdm bars;
+    gamma); model: a `ContactModel` or a named set's name (default "thornton-yin"), or
+    options: `ContactOptions` of the default model; settings: `PreparationSettings`; progress: tqdm bars;
     threads: numba threads. Returns an `Agglomerate` (or a list of them).
     """
     single, gammas = check_surface_energies(surface_energy)
     family = build_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, material=material,
-                          options=options, settings=settings, progress=progress, threads=threads)
+                          options=options, model=model, settings=settings, progress=progress, threads=threads)
     return family[0] if single else family

@@ -47,7 +47,9 @@ from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..io.hdf5_state import write_state
 from ..io.timeseries import TimeSeriesWriter
 from ..io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
+from ..physics.contact.model import as_model
 from ..physics.materials import default_time_step
+from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
 from ..state.contacts import FT_X, FT_Z, U_X, U_Z
 
@@ -152,9 +154,11 @@ def random_rotation(seed):
     return Rotation.random(random_state=np.random.default_rng(seed)).as_matrix()
 
 
-def place_for_impact(agglomerate, settings):
+def place_for_impact(agglomerate, settings, wall=None):
     """(positions, contacts): rotated about the centre of mass, centred on x = y = 0,
-    the lowest surface `gap` above the wall; tangential history vectors rotated too."""
+    the lowest surface `gap` above the wall (a `PlaneWall`, default z = 0) along its
+    normal; tangential history vectors rotated too."""
+    wall = PlaneWall() if wall is None else wall
     x = np.array(agglomerate.positions, dtype=np.float64)
     radii = np.asarray(agglomerate.radii, dtype=np.float64)
     contacts = {k: np.array(v, copy=True) for k, v in agglomerate.contacts.items()}
@@ -167,7 +171,7 @@ def place_for_impact(agglomerate, settings):
             hf = contacts[key]
             hf[:, FT_X:FT_Z + 1] = hf[:, FT_X:FT_Z + 1] @ rot.T
             hf[:, U_X:U_Z + 1] = hf[:, U_X:U_Z + 1] @ rot.T
-    x[:, 2] += settings.gap - (x[:, 2] - radii).min()
+    x += np.asarray(wall.normal) * (settings.gap - (wall.signed_distance(x) - radii).min())
     return x, contacts
 
 
@@ -209,9 +213,12 @@ def _source_digest(agglomerate):
 class ImpactRun:
     """One impact, resumable. Use `impact()` unless you need the steps."""
 
-    def __init__(self, agglomerate, settings: ImpactSettings, output=None, *, agglomerate_path=None):
+    def __init__(self, agglomerate, settings: ImpactSettings, output=None, *, agglomerate_path=None, model=None):
         self.agglomerate = agglomerate
         self.settings = settings
+        # the contact model: the agglomerate's unless another is given (docs/model.md)
+        self.model = agglomerate.model if model is None else as_model(model)
+        self.wall = PlaneWall()
         self.output = None if output is None else Path(output)
         radius = float(np.min(agglomerate.radii))
         self.dt = settings.dt if settings.dt is not None else default_time_step(
@@ -233,20 +240,26 @@ class ImpactRun:
             "pancake_apex_m": self.pancake_apex,
             "material": agglomerate.material.to_dict(),
             "surface_energy_j_m2": float(agglomerate.surface_energy),
-            "contact_options": agglomerate.options.to_dict(),
+            "contact_options": self.model.options.to_dict(),
+            "contact_model": self.model.to_dict(),
+            "wall": self.wall.to_dict(),
             "n_particles": int(len(agglomerate.radii)),
             "agglomerate": {"path": None if agglomerate_path is None else str(agglomerate_path),
                             "seed": getattr(agglomerate, "seed", None),
                             "digest": _source_digest(agglomerate)},
         }
-        positions, contacts = place_for_impact(agglomerate, settings)
+        positions, contacts = place_for_impact(agglomerate, settings, self.wall)
+        if self.model.tangential != agglomerate.model.tangential:
+            # one law's tangential history means nothing to another: bonds are kept, springs start unloaded
+            for key in ("history_f", "wall_history_f"):
+                contacts[key][:, FT_X:U_Z + 1] = 0.0
         n = positions.shape[0]
-        velocities = np.zeros((n, 3))
-        velocities[:, 2] = -settings.velocity
+        # every primary moves towards the wall at V
+        velocities = np.tile(-settings.velocity * np.asarray(self.wall.normal), (n, 1)) + 0.0  # no -0.0
         material = agglomerate.material.with_surface_energy(agglomerate.surface_energy)
         self.sim = Simulation(
             positions, agglomerate.radii, velocities, material, angular_velocities=np.zeros((n, 3)),
-            wall=True, gravity=True, dt=self.dt, options=agglomerate.options, contacts=contacts,
+            wall=[self.wall], gravity=True, dt=self.dt, model=self.model, contacts=contacts,
             domain=DomainBox.around((0.0, 0.0), settings.domain_half_width, settings.domain_height),
             threads=settings.threads)
         bonds = self.sim.bonds()
@@ -482,7 +495,8 @@ class ImpactRun:
             "particle_steps_per_s": sim.step * sim.radii.shape[0] / st.wall_time_s if st.wall_time_s > 0 else None,
             "stop_reason": st.stop_reason,
             "rotation_seed": s.rotation_seed,
-            "contact_options": self.agglomerate.options.to_dict(),
+            "contact_options": self.model.options.to_dict(),
+            "contact_model": self.model.to_dict(),
             "agglodem_version": __version__,
         }
         series = {k: np.array([r[k] for r in st.rows]) for k in TIMESERIES_COLUMNS}
@@ -515,10 +529,11 @@ def _comparable(config):
 
 
 def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=None, overwrite=False,
-           resume=False, progress=False, **settings):
+           resume=False, progress=False, model=None, **settings):
     """Drop an agglomerate on the wall at `velocity` [m/s]; see `ImpactSettings` for settings.
 
-    agglomerate: an `Agglomerate` or the path of an agglomerate file. output: a run folder
+    agglomerate: an `Agglomerate` or the path of an agglomerate file. model: a
+    `ContactModel` or a named set's name (default: the agglomerate's). output: a run folder
     (None: nothing written). resume: continue from the folder's checkpoint (or return the
     finished result). Returns an `ImpactResult`.
     """
@@ -529,7 +544,7 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
         path = Path(agglomerate).resolve()
         agglomerate = load_agglomerate(path)
     cfg = ImpactSettings(velocity=velocity, rotation_seed=rotation_seed, end_time=end_time, **settings)
-    run = ImpactRun(agglomerate, cfg, output, agglomerate_path=path)
+    run = ImpactRun(agglomerate, cfg, output, agglomerate_path=path, model=model)
     if output is not None:
         out = Path(output)
         if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():
