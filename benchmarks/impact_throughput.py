@@ -47,7 +47,7 @@ WARMUP_STEPS = 500
 
 def load(path, order):
     """Positions and radii [m] of the agglomerate file, in the file's order or in Z-order."""
-    from agglodem.benchmarking.lammps import load_agglomerate_txt
+    from lammps_runner import load_agglomerate_txt
     from agglodem.neighbours.ordering import spatial_order
 
     x, r = load_agglomerate_txt(path)
@@ -98,7 +98,7 @@ def touching_per_particle(sim):
 
 
 def lammps_rate(path, order, gamma, velocity, dt, steps, ranks, repeats, workdir):
-    from agglodem.benchmarking.lammps import run_lammps_median, write_lammps_case
+    from lammps_runner import run_lammps_median, write_lammps_case
 
     x, r = load(path, order)
     directory = Path(workdir) / f"g{gamma:g}_v{velocity:g}"
@@ -122,7 +122,7 @@ def main():
         print(json.dumps(agglodem_rate(args.agglomerate, args.order, float(gamma), float(velocity), float(dt),
                                        int(steps), int(threads))))
         return
-    from agglodem.benchmarking.lammps import find_lammps, lammps_version
+    from lammps_runner import find_lammps, lammps_version
 
     exe = None if args.no_lammps else find_lammps()
     print(f"# {args.steps} steps per run, median of {args.repeats}; load average {os.getloadavg()[0]:.2f}; "

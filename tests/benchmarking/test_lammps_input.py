@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agglodem.benchmarking.lammps import (
+from lammps_runner import (
     LammpsError,
     find_lammps,
     load_agglomerate_txt,

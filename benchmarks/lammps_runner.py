@@ -1,4 +1,7 @@
-"""The LAMMPS side of the impact throughput benchmark.
+"""The LAMMPS side of the impact throughput benchmark (`benchmarks/impact_throughput.py`).
+
+Not part of the installed package: benchmarks import it from this folder (a script here has it on
+`sys.path`), and the tests in tests/benchmarking/ through pytest's `pythonpath` (pyproject.toml).
 
 Writes a LAMMPS case (a data file and an input script) for an agglomerate hitting the wall z = 0,
 runs it on one or more MPI ranks, and parses LAMMPS's loop time into particle-steps per second.
@@ -16,7 +19,7 @@ The input follows `shared/reference/lammps/in.impact` (Debian's LAMMPS 29 Sep 20
 LAMMPS's JKR breaks a bond at maximum tension (−0.48 α_F, not −α_F) and its tangential force
 has no peeling, so these runs compare cost, not physics.
 
-Run ``python -m agglodem.benchmarking.lammps AGGLOMERATE.txt`` to time the issue's three impacts.
+Run ``python benchmarks/lammps_runner.py AGGLOMERATE.txt`` to time the issue's three impacts.
 """
 
 from __future__ import annotations
@@ -399,7 +402,7 @@ def write_lammps_case(
         f"{_f(wall_friction)} damping tsuji"
     )
     script = f"""\
-# agglodem impact benchmark case, written by agglodem.benchmarking.lammps
+# agglodem impact benchmark case, written by benchmarks/lammps_runner.py
 # for LAMMPS 29Sep2021 (Debian 'lammps'). {n_atoms} spheres hit the wall z = 0.
 # LAMMPS's JKR breaks bonds at maximum tension and has no peeling: compare cost, not physics.
 #   surface energy gamma = {_f(surface_energy)} J/m^2 (pull-off 3 pi gamma R*)
@@ -665,9 +668,9 @@ def _load_average() -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m agglodem.benchmarking.lammps AGGLOMERATE.txt``: time IMPACT_CASES in LAMMPS."""
+    """``python benchmarks/lammps_runner.py AGGLOMERATE.txt``: time IMPACT_CASES in LAMMPS."""
     parser = argparse.ArgumentParser(
-        prog="python -m agglodem.benchmarking.lammps",
+        prog="python benchmarks/lammps_runner.py",
         description="Time the impact benchmark's cases in LAMMPS (cost, not physics).",
     )
     parser.add_argument("agglomerate", help="text file with columns id x y z radius (m)")
