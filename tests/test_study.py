@@ -16,10 +16,10 @@ from click.testing import CliRunner
 from agglodem.cli.main import main
 from agglodem.errors import InputError
 from agglodem.plotting.study import FIGURES
+from agglodem.sweeps._test_hooks import KILL_ONCE_ENV
 from agglodem.sweeps.master_curve import damage_model, fit_master_curve
 from agglodem.sweeps.predict import predict
 from agglodem.sweeps.study import (
-    KILL_ONCE_ENV,
     load_study,
     open_output,
     rotation_seed,

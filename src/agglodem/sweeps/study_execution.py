@@ -1,0 +1,307 @@
+"""Running a study: its points as Dask tasks, on a LocalCluster or an existing scheduler.
+
+Execution: one Dask task per unfinished point on a `distributed.LocalCluster` (one
+single-threaded worker process per point) or on an existing scheduler. A task whose
+worker dies is rescheduled by the scheduler (up to `retries` worker deaths) and resumes
+the point's checkpoint; a task that raises is retried `retries` times; a point that fails
+with an agglodem error (bad input, unstable run) is reported and left unfinished.
+
+A second run on the same folder is refused while one holds OUT/.study.lock. Finished points are
+skipped and unfinished ones resume from their checkpoints (`agglodem.sweeps.study_folder`); the
+results table is written at the end, whatever happened (`agglodem.sweeps.study_results`).
+
+Test hook: `_run_point` calls `agglodem.sweeps._test_hooks._kill_once_when_checkpointed`, which
+does nothing unless the environment variable AGGLODEM_STUDY_KILL_ONCE is set (the killed-worker
+test; see that module).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import uuid
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import AgglodemError, InputError
+from ..io.atomic import atomic_path
+from ._test_hooks import _kill_once_when_checkpointed
+from .study_folder import agglomerate_path, check_agglomerate, open_output, point_dir, read_point_summary
+from .study_results import write_results
+from .study_schema import Study
+
+
+# --- one run per folder -------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def _lock(out: Path):
+    """Hold OUT/.study.lock while running: a second run on the same folder is refused."""
+    import fcntl
+
+    path = out / ".study.lock"
+    f = open(path, "a+")
+    try:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            raise InputError(f"another `agglodem study` is running on {out}; wait for it or stop it") from exc
+        f.seek(0)
+        f.truncate()
+        f.write(f"{os.getpid()}\n")
+        f.flush()
+        yield
+    finally:
+        f.close()
+
+
+# --- tasks (run on the workers) -----------------------------------------------------------------
+
+
+def _prepare_packing(spec: dict, cache: str):
+    """Stages 1-2 of SPEC 7 (the family's packing), cached in `cache` for restarts."""
+    import pickle
+
+    from ..setups.agglomerate import pack
+
+    cache = Path(cache)
+    key = json.dumps(spec["key"], sort_keys=True)
+    if cache.is_file():
+        try:
+            saved_key, packing = pickle.loads(cache.read_bytes())
+            if saved_key == key:
+                return packing, []
+        except Exception:  # a cache from another version: build anew
+            pass
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        packing = pack(spec["n_particles"], 0.5 * spec["diameter"], seed=spec["seed"], material=spec["material"],
+                       options=spec["options"], settings=spec["settings"], threads=spec["threads"])
+    with atomic_path(cache) as tmp:
+        tmp.write_bytes(pickle.dumps((key, packing)))
+    return packing, [f"packing: {w.message}" for w in caught]
+
+
+def _prepare_member(packed, spec: dict, surface_energy: float, path: str):
+    """Stages 3-5 of SPEC 7 for one gamma from the packing; saves gamma_<G>.h5; returns its path."""
+    from ..setups.agglomerate import finish
+
+    packing, notes = packed
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        agglomerate = finish(packing, surface_energy, seed=spec["seed"], material=spec["material"],
+                             options=spec["options"], settings=spec["settings"], threads=spec["threads"])
+    agglomerate.save(path)
+    return path, notes + [f"gamma = {surface_energy:g}: {w.message}" for w in caught]
+
+
+def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, figures: bool):
+    """One point: `impact(..., resume=True)` in its folder. Returns {"summary"} or {"error"}."""
+    from ..setups.impact import impact
+
+    path = agglomerate[0] if isinstance(agglomerate, tuple) else agglomerate
+    run_dir = Path(run_dir)
+    _kill_once_when_checkpointed(run_dir)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = impact(path, velocity, output=run_dir, resume=True, progress=False, **settings)
+    except AgglodemError as exc:
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    notes = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
+    if figures:
+        try:
+            from ..plotting.run import plot_run
+
+            plot_run(run_dir)
+        except Exception as exc:  # a figure must not cost the point
+            notes.append(f"figures failed: {exc}")
+    return {"summary": result.summary, "note": "; ".join(notes) or None}
+
+
+# --- running a study ----------------------------------------------------------------------------
+
+
+@dataclass
+class StudyReport:
+    """What `run_study` did: points total, already finished, run now, failed (name -> error)."""
+
+    output: Path
+    n_points: int
+    n_skipped: int
+    n_run: int
+    failed: dict
+    notes: list
+    table: object = None
+    master_curve: dict | None = None
+
+
+def _client(workers=None, scheduler=None, retries=3):
+    """(client, cluster): a LocalCluster of single-threaded worker processes, or an existing
+    scheduler (a tcp:// address or a scheduler file)."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            if Path(scheduler).is_file():
+                return Client(scheduler_file=str(scheduler)), None
+            return Client(scheduler), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from exc
+    n = workers or max(1, os.cpu_count() or 1)
+    with dask.config.set({"distributed.scheduler.allowed-failures": max(1, retries)}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
+    return Client(cluster), cluster
+
+
+def run_study(study: Study, output, *, workers=None, scheduler=None, client=None, progress=True,
+              echo=print) -> StudyReport:
+    """Run every unfinished point of `study` in folder `output`; write the results table.
+
+    workers: LocalCluster processes (default: one per core); scheduler: address or scheduler
+    file of a running Dask scheduler (its workers must see `output` at the same path);
+    client: an existing `distributed.Client` (then neither is used). Progress: a tqdm bar over
+    points. echo: where notes go. Returns a `StudyReport`; the table is also written as
+    OUTPUT/results.csv and OUTPUT/results.parquet, the master curve as master_curve.json.
+    """
+    if workers is not None and scheduler is not None:
+        raise InputError("give --workers (a local cluster) or --scheduler (an existing one), not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers must be a positive integer, got {workers!r}")
+    out = Path(output).resolve()
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output {out} is a file; give a folder for the study")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the study folder {out}: {exc.strerror}") from exc
+    points = study.points()
+    with _lock(out):
+        notes = open_output(study, out)
+        for n in notes:
+            echo(n)
+        todo = [p for p in points if read_point_summary(out, p) is None]
+        report = StudyReport(output=out, n_points=len(points), n_skipped=len(points) - len(todo), n_run=0,
+                             failed={}, notes=notes)
+        # the agglomerate of every gamma a point needs: found, checked, or to be built
+        needed = sorted({p.surface_energy for p in todo})
+        have, build = {}, []
+        from ..setups.agglomerate import load_agglomerate
+
+        for g in needed:
+            path = agglomerate_path(study, out, g)
+            if path.is_file():
+                check_agglomerate(load_agglomerate(path), study, g, path)
+                have[g] = str(path)
+            elif study.agglomerate.directory:
+                raise InputError(f"[agglomerate] directory {study.agglomerate.directory} has no {path.name} "
+                                 f"for gamma = {g:g} J/m^2; build it with `agglodem build` or drop the directory")
+            else:
+                build.append(g)
+        try:
+            if todo:
+                _execute(study, out, todo, have, build, report, workers=workers, scheduler=scheduler,
+                         client=client, progress=progress, echo=echo)
+        finally:
+            report.table = write_results(study, out)
+            try:
+                from .master_curve import fit_study
+
+                report.master_curve = fit_study(out, report.table, study)
+            except AgglodemError as exc:
+                echo(f"master curve: {exc}")
+    return report
+
+
+def _execute(study, out, todo, have, build, report, *, workers, scheduler, client, progress, echo):
+    from distributed import as_completed
+
+    own, made = None, client is None
+    if made:
+        client, own = _client(workers, scheduler, study.execution.retries)
+    retries = study.execution.retries
+    tag = uuid.uuid4().hex[:8]
+    futures, prep_futures = {}, []
+    try:
+        if own is None:  # workers of another scheduler write the point folders themselves
+            blind = [w for w, ok in client.run(os.path.isdir, str(out)).items() if not ok]
+            if blind:
+                raise InputError(f"Dask worker(s) {', '.join(blind[:3])} cannot see {out}; the study folder must "
+                                 "be on a file system shared with the workers, at the same path")
+        if own is not None and getattr(own, "dashboard_link", None):
+            with contextlib.suppress(Exception):
+                echo(f"Dask dashboard: {own.dashboard_link}")
+        agglomerates = dict(have)
+        if build:
+            (out / "agglomerates").mkdir(exist_ok=True)
+            spec = {"n_particles": study.agglomerate.n_particles, "diameter": study.agglomerate.diameter,
+                    "seed": study.agglomerate.seed, "material": study.material, "options": study.contact,
+                    "settings": study.agglomerate.preparation, "threads": study.execution.threads_per_point}
+            spec["key"] = {"n_particles": spec["n_particles"], "diameter": spec["diameter"], "seed": spec["seed"],
+                           "material": study.material.to_dict(), "options": study.contact.to_dict(),
+                           "settings": study.agglomerate.preparation.to_dict()}
+            echo(f"preparing {len(build)} agglomerate(s) of {study.agglomerate.n_particles} primaries "
+                 f"(one packing, one gamma ramp each)")
+            packing = client.submit(_prepare_packing, spec, str(out / "agglomerates" / "packing.pickle"),
+                                    key=f"agglodem-packing-{tag}", retries=retries, pure=False)
+            for g in build:
+                fut = client.submit(_prepare_member, packing, spec, g, str(agglomerate_path(study, out, g)),
+                                    key=f"agglodem-agglomerate-g{g:g}-{tag}", retries=retries, pure=False)
+                agglomerates[g] = fut
+                prep_futures.append(fut)
+        for p in todo:
+            fut = client.submit(_run_point, agglomerates[p.surface_energy], str(point_dir(out, p)), p.velocity,
+                                study.impact_settings(p), study.execution.run_figures,
+                                key=f"agglodem-point-{p.name}-{tag}", retries=retries, pure=False)
+            futures[fut] = p
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=report.n_points, initial=report.n_skipped, unit="point", desc=study.name,
+                       dynamic_ncols=True)
+        say = bar.write if bar is not None else echo
+        said = set()
+        try:
+            for fut in as_completed([*prep_futures, *futures]):
+                if fut in futures:
+                    p = futures[fut]
+                    try:
+                        result = fut.result()
+                    except Exception as exc:  # raised R+1 times, or its worker died too often
+                        result = {"error": f"{type(exc).__name__}: {exc}"}
+                    if "error" in result:
+                        report.failed[p.name] = result["error"]
+                        say(f"point {p.name} failed: {result['error']}")
+                    else:
+                        report.n_run += 1
+                        if result.get("note"):
+                            say(f"point {p.name}: {result['note']}")
+                    if bar is not None:
+                        bar.update(1)
+                        bar.set_postfix_str(f"failed={len(report.failed)}" if report.failed else "")
+                else:
+                    try:
+                        path, messages = fut.result()
+                    except Exception as exc:
+                        say(f"agglomerate preparation failed: {type(exc).__name__}: {exc}")
+                        continue
+                    say(f"agglomerate ready: {path}")
+                    for m in messages:
+                        if m not in said:
+                            said.add(m)
+                            say(f"  warning: {m}")
+        finally:
+            if bar is not None:
+                bar.close()
+    finally:
+        for fut in [*futures, *prep_futures]:
+            if not fut.done():
+                fut.cancel()
+        if made:
+            client.close()
+        if own is not None:
+            own.close()

@@ -1,0 +1,634 @@
+"""The study file of a regime-map study (SPEC 11): its schema, validation and presets.
+
+TOML sections and keys (SI units in the key names), how each value is checked, the frozen
+dataclasses a study loads into (`Study` and its sections, `Point`), the presets ("default",
+"quick") a file may start from, and the TOML writer for the resolved study. Running a study is
+`agglodem.sweeps.study_execution`; the public entry is `agglodem.sweeps.study`.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..physics.contact.model import ContactOptions
+from ..physics.materials import Material
+
+REGIMES = ("rebound", "vibration", "fragmentation", "pancaking", "shattering")
+MASTER_CURVE_MODELS = ("weibull", "power_law")
+
+
+# --- the study file: sections, keys, units -----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Key:
+    """One TOML key: its name (unit in the name), the field it fills, its type and range."""
+
+    toml: str
+    field: str
+    kind: str  # float | int | bool | str | floats | strings
+    rule: str = ""  # positive | nonnegative | fraction | ""
+    optional: bool = False  # may be absent: None
+
+
+def _check(section, key: _Key, value):
+    """The value of `key` in `[section]`, converted and range-checked, or InputError."""
+    where = f"[{section}] {key.toml}"
+    kind = key.kind
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise InputError(f"{where} must be true or false, got {value!r}")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise InputError(f"{where} must be a string, got {value!r}")
+        return value
+    if kind == "strings":
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise InputError(f"{where} must be a list of strings, got {value!r}")
+        return tuple(value)
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{where} must be an integer, got {value!r}")
+        return _check_range(where, key.rule, value)
+    if kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{where} must be a number, got {value!r}")
+        return _check_range(where, key.rule, float(value))
+    if kind == "floats":
+        if not isinstance(value, list):
+            raise InputError(f"{where} must be a list of numbers, got {value!r}")
+        out = []
+        for v in value:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InputError(f"{where} must be a list of numbers, got {v!r} in it")
+            out.append(_check_range(where, key.rule, float(v)))
+        return tuple(out)
+    raise AssertionError(kind)
+
+
+def _check_range(where, rule, value):
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InputError(f"{where} must be finite, got {value!r}")
+    if rule == "positive" and not value > 0:
+        raise InputError(f"{where} must be positive, got {value!r}")
+    if rule == "nonnegative" and not value >= 0:
+        raise InputError(f"{where} must be >= 0, got {value!r}")
+    if rule == "fraction" and not 0 < value < 1:
+        raise InputError(f"{where} must be in (0, 1), got {value!r}")
+    return value
+
+
+def _read_table(section, table, keys, defaults):
+    """{field: value} from a TOML table: unknown keys are errors, absent keys take defaults."""
+    if not isinstance(table, dict):
+        raise InputError(f"[{section}] must be a table, got {table!r}")
+    by_name = {k.toml: k for k in keys}
+    unknown = sorted(set(table) - set(by_name))
+    if unknown:
+        raise InputError(f"unknown key{'s' if len(unknown) > 1 else ''} {', '.join(unknown)} in [{section}]; "
+                         f"known keys: {', '.join(sorted(by_name))}")
+    out = {}
+    for key in keys:
+        if key.toml in table:
+            out[key.field] = _check(section, key, table[key.toml])
+        else:
+            out[key.field] = defaults.get(key.field)
+    return out
+
+
+def _write_table(fields_values, keys):
+    """{toml key: value} of a section, None values left out (TOML has no null)."""
+    out = {}
+    for key in keys:
+        value = fields_values[key.field]
+        if value is None:
+            continue
+        out[key.toml] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def _wrap(section, func, **kwargs):
+    """Build an agglodem object; its InputError names the section it came from."""
+    try:
+        return func(**kwargs)
+    except InputError as exc:
+        raise InputError(f"[{section}]: {exc}") from exc
+
+
+# [material]: Material without gamma (gamma is an axis)
+_MATERIAL_KEYS = (
+    _Key("density_kg_m3", "density", "float", "positive"),
+    _Key("youngs_modulus_pa", "youngs_modulus", "float", "positive"),
+    _Key("poisson_ratio", "poisson_ratio", "float", "nonnegative"),
+    _Key("friction", "friction", "float", "nonnegative"),
+    _Key("restitution", "restitution", "float", "positive"),
+    _Key("wall_youngs_modulus_pa", "wall_youngs_modulus", "float", "positive", optional=True),
+    _Key("wall_poisson_ratio", "wall_poisson_ratio", "float", "nonnegative", optional=True),
+    _Key("wall_friction", "wall_friction", "float", "nonnegative"),
+    _Key("wall_restitution", "wall_restitution", "float", "positive"),
+    _Key("wall_surface_energy_j_m2", "wall_surface_energy", "float", "nonnegative"),
+)
+
+
+def _contact_keys():
+    keys = []
+    for f in fields(ContactOptions):
+        default = getattr(ContactOptions(), f.name)
+        keys.append(_Key(f.name, f.name, "bool" if isinstance(default, bool) else "str"))
+    return tuple(keys)
+
+
+#: Unit suffixes of the preparation settings in the study file (a setting not listed is unitless).
+_PREPARATION_UNITS = {
+    "centripetal_acceleration": "m_s2", "packing_surface_energy": "j_m2", "drag_rate": "1_s",
+    "packing_min_time": "s", "packing_max_time": "s", "ramp_time": "s", "relax_min_time": "s",
+    "relax_max_time": "s", "residual_kinetic_energy": "j", "quiet_time": "s", "check_interval": "s",
+}
+
+
+def _preparation_keys():
+    from ..setups.agglomerate import PreparationSettings
+
+    keys = []
+    for f in fields(PreparationSettings):
+        default = getattr(PreparationSettings(), f.name)
+        unit = _PREPARATION_UNITS.get(f.name)
+        name = f"{f.name}_{unit}" if unit else f.name
+        kind = "int" if isinstance(default, int) and not isinstance(default, bool) else "float"
+        keys.append(_Key(name, f.name, kind, "nonnegative"))
+    return tuple(keys)
+
+
+_AGGLOMERATE_KEYS = (
+    _Key("n_particles", "n_particles", "int"),
+    _Key("diameter_m", "diameter", "float", "positive"),
+    _Key("seed", "seed", "int", "nonnegative"),
+    _Key("directory", "directory", "str", optional=True),
+)
+
+_AXES_KEYS = (
+    _Key("velocities_m_s", "velocities", "floats", "positive"),
+    _Key("surface_energies_j_m2", "surface_energies", "floats", "positive"),
+    _Key("rotations", "rotations", "int", "positive"),
+)
+
+_RUN_KEYS = (
+    _Key("time_after_contact_s", "time_after_contact", "float", "positive"),
+    _Key("dt_s", "dt", "float", "positive", optional=True),
+    _Key("sample_interval_s", "sample_interval", "float", "positive"),
+    _Key("snapshot_times_s", "snapshot_times", "floats", "nonnegative"),
+    _Key("early_stop", "early_stop", "bool"),
+    _Key("settle_time_s", "settle_time", "float", "positive"),
+    _Key("energy_fraction", "energy_fraction", "float", "fraction"),
+    _Key("pancake_apex_m", "pancake_apex", "float", "positive", optional=True),
+    _Key("gap_m", "gap", "float", "positive"),
+    _Key("domain_half_width_m", "domain_half_width", "float", "positive"),
+    _Key("domain_height_m", "domain_height", "float", "positive"),
+)
+
+_EXECUTION_KEYS = (
+    _Key("checkpoint_interval_s", "checkpoint_interval", "float", "nonnegative"),
+    _Key("threads_per_point", "threads_per_point", "int", "positive"),
+    _Key("retries", "retries", "int", "nonnegative"),
+    _Key("run_figures", "run_figures", "bool"),
+)
+
+_ANALYSIS_KEYS = (
+    _Key("master_curve_model", "master_curve_model", "str"),
+    _Key("master_curve_exclude_regimes", "master_curve_exclude_regimes", "strings"),
+)
+
+_STUDY_KEYS = (
+    _Key("name", "name", "str"),
+    _Key("seed", "seed", "int", "nonnegative"),
+)
+
+_SECTIONS = ("study", "material", "contact", "agglomerate", "axes", "repeats", "run", "execution", "analysis")
+
+
+# --- the study dataclasses ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class AgglomerateSpec:
+    """The agglomerates of a study (SPEC 7): one packing, one gamma-ramped member per gamma.
+
+    n_particles: N primaries; diameter: primary diameter 2R [m]; seed: of the random
+    insertion; directory: a folder of `agglodem build` files gamma_<G>.h5 to use instead of
+    building them (None: build into OUTPUT/agglomerates/); preparation: `PreparationSettings`.
+    """
+
+    n_particles: int = 5000
+    diameter: float = 5e-6
+    seed: int = 0
+    directory: str | None = None
+    preparation: object = None
+
+    def __post_init__(self):
+        from ..setups.agglomerate import PreparationSettings
+
+        if self.n_particles < 2:
+            raise InputError(f"[agglomerate] n_particles must be >= 2, got {self.n_particles}")
+        if self.preparation is None:
+            object.__setattr__(self, "preparation", PreparationSettings())
+
+    @property
+    def radius(self) -> float:
+        """Primary radius R [m]."""
+        return 0.5 * self.diameter
+
+
+@dataclass(frozen=True, kw_only=True)
+class Axes:
+    """Velocities V [m/s], surface energies gamma [J/m^2] and rotations per (gamma, V)."""
+
+    velocities: tuple
+    surface_energies: tuple
+    rotations: int = 1
+
+    def check(self, section="axes"):
+        for name, unit in (("velocities", "m_s"), ("surface_energies", "j_m2")):
+            values = getattr(self, name)
+            if not values:
+                raise InputError(f"[{section}] {name}_{unit} has no values; give at least one")
+            if len(set(values)) != len(values):
+                raise InputError(f"[{section}] {name}_{unit} repeats a value: {list(values)}")
+            labels = [f"{v:g}" for v in values]
+            if len(set(labels)) != len(labels):
+                raise InputError(f"[{section}] {name}_{unit} has values that agree to 6 significant digits "
+                                 f"({list(values)}); point folders are named from them")
+        from ..setups.agglomerate import MAX_SURFACE_ENERGY
+
+        too_big = [g for g in self.surface_energies if g > MAX_SURFACE_ENERGY]
+        if too_big:
+            raise InputError(f"[{section}] surface_energies_j_m2 must be <= {MAX_SURFACE_ENERGY:g}, got {too_big}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunSpec:
+    """What each impact does (`ImpactSettings`, SPEC 8): SI units.
+
+    time_after_contact [s]: the run ends this long after the first wall contact (or earlier,
+    once the regime is decided, with early_stop). The other fields are `ImpactSettings`'s.
+    """
+
+    time_after_contact: float
+    dt: float | None
+    sample_interval: float
+    snapshot_times: tuple
+    early_stop: bool
+    settle_time: float
+    energy_fraction: float
+    pancake_apex: float | None
+    gap: float
+    domain_half_width: float
+    domain_height: float
+
+    def end_time(self, velocity):
+        """End time [s] from release for an impact at V [m/s]: approach plus time_after_contact."""
+        from ..setups.impact import contact_time_after_release
+
+        return contact_time_after_release(self.gap, velocity) + self.time_after_contact
+
+    def impact_settings(self, velocity, *, checkpoint_interval, threads):
+        """Keyword arguments of `agglodem.impact` besides the agglomerate and V."""
+        return dict(end_time=self.end_time(velocity), dt=self.dt, sample_interval=self.sample_interval,
+                    snapshot_times=tuple(self.snapshot_times), early_stop=self.early_stop,
+                    settle_time=self.settle_time, energy_fraction=self.energy_fraction,
+                    pancake_apex=self.pancake_apex, gap=self.gap, domain_half_width=self.domain_half_width,
+                    domain_height=self.domain_height, checkpoint_interval=checkpoint_interval,
+                    threads=threads)
+
+
+def _run_defaults():
+    from ..setups.impact import DEFAULT_TIME_AFTER_CONTACT_S, ImpactSettings
+
+    d = {f.name: f.default for f in fields(ImpactSettings) if f.name != "velocity"}
+    d["time_after_contact"] = DEFAULT_TIME_AFTER_CONTACT_S
+    return d
+
+
+@dataclass(frozen=True, kw_only=True)
+class Execution:
+    """How points run: wall seconds between checkpoints, numba threads per point, retries of a
+    point whose task raised or whose worker died, and whether each run draws its own figures."""
+
+    checkpoint_interval: float = 60.0
+    threads_per_point: int = 1
+    retries: int = 3
+    run_figures: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class AnalysisSpec:
+    """The master curve of damage ratio against Delta (paper Fig. 13): model and exclusions."""
+
+    master_curve_model: str = "weibull"
+    master_curve_exclude_regimes: tuple = ("pancaking",)
+
+    def __post_init__(self):
+        if self.master_curve_model not in MASTER_CURVE_MODELS:
+            raise InputError(f"[analysis] master_curve_model must be one of {list(MASTER_CURVE_MODELS)}, "
+                             f"got {self.master_curve_model!r}")
+        bad = [r for r in self.master_curve_exclude_regimes if r not in REGIMES]
+        if bad:
+            raise InputError(f"[analysis] master_curve_exclude_regimes: unknown regime(s) {bad}; "
+                             f"regimes are {list(REGIMES)}")
+
+
+@dataclass(frozen=True)
+class Point:
+    """One impact of a study: gamma [J/m^2], V [m/s], rotation index and its seed."""
+
+    surface_energy: float
+    velocity: float
+    rotation: int
+    rotation_seed: int
+
+    @property
+    def name(self) -> str:
+        """Folder name, e.g. g1e-05_v0.2_r0."""
+        return f"g{self.surface_energy:g}_v{self.velocity:g}_r{self.rotation}"
+
+
+def rotation_seed(base_seed, rotation):
+    """Seed of rotation k from the study's base seed: numpy SeedSequence(base, spawn_key=(k,)).
+
+    The same k gives the same orientation at every (gamma, V): the paper's impact locations.
+    """
+    return int(np.random.SeedSequence(int(base_seed), spawn_key=(int(rotation),)).generate_state(1)[0])
+
+
+@dataclass(frozen=True, kw_only=True)
+class Study:
+    """A regime-map study: base configuration plus axes (module docstring). Load with
+    `load_study`; `points()` expands it; `run_study` runs it."""
+
+    name: str = "regime-map"
+    seed: int = 0
+    material: Material = field(default_factory=Material)
+    contact: ContactOptions = field(default_factory=ContactOptions)
+    agglomerate: AgglomerateSpec = field(default_factory=AgglomerateSpec)
+    axes: Axes
+    repeats: tuple = ()
+    run: RunSpec
+    execution: Execution = field(default_factory=Execution)
+    analysis: AnalysisSpec = field(default_factory=AnalysisSpec)
+
+    def __post_init__(self):
+        self.axes.check()
+        for k, rep in enumerate(self.repeats):
+            section = f"repeats[{k}]"
+            rep.check(section)
+            for name, unit in (("velocities", "m_s"), ("surface_energies", "j_m2")):
+                off = [v for v in getattr(rep, name) if v not in getattr(self.axes, name)]
+                if off:
+                    raise InputError(f"[{section}] {name}_{unit} {off} not on the [axes] {name}_{unit} "
+                                     f"{list(getattr(self.axes, name))}; repeats choose points of the map")
+
+    # -- points --
+    def points(self) -> list[Point]:
+        """Every point: the grid (gamma x V x rotations) and the repeats, in gamma, V, rotation order."""
+        count = {}
+        for g in self.axes.surface_energies:
+            for v in self.axes.velocities:
+                count[(g, v)] = self.axes.rotations
+        for rep in self.repeats:
+            for g in rep.surface_energies:
+                for v in rep.velocities:
+                    count[(g, v)] = max(count[(g, v)], rep.rotations)
+        seeds = [rotation_seed(self.seed, k) for k in range(max(count.values()))]
+        return [Point(g, v, k, seeds[k]) for (g, v), n in sorted(count.items()) for k in range(n)]
+
+    def delta(self, velocity, surface_energy):
+        """Delta = rho R^(5/3) E^(2/3) V^2 / gamma^(5/3) (Eq. 11) for this study's primaries."""
+        from ..analysis.measures import delta_parameter
+
+        m = self.material
+        return delta_parameter(m.density, self.agglomerate.radius, m.youngs_modulus, velocity, surface_energy)
+
+    def impact_settings(self, point: Point) -> dict:
+        """`agglodem.impact` keyword arguments of a point (threads and checkpoints from [execution])."""
+        e = self.execution
+        return dict(rotation_seed=point.rotation_seed,
+                    **self.run.impact_settings(point.velocity, checkpoint_interval=e.checkpoint_interval,
+                                               threads=e.threads_per_point))
+
+    # -- file form --
+    def to_toml_dict(self) -> dict:
+        """The resolved study as TOML tables (every key; unit in each key name)."""
+        return {
+            "study": {"name": self.name, "seed": self.seed},
+            "material": _write_table(asdict(self.material), _MATERIAL_KEYS),
+            "contact": _write_table(self.contact.to_dict(), _contact_keys()),
+            "agglomerate": {**_write_table(vars(self.agglomerate), _AGGLOMERATE_KEYS),
+                            "preparation": _write_table(self.agglomerate.preparation.to_dict(),
+                                                        _preparation_keys())},
+            "axes": _write_table(asdict(self.axes), _AXES_KEYS),
+            "repeats": [_write_table(asdict(r), _AXES_KEYS) for r in self.repeats],
+            "run": _write_table(asdict(self.run), _RUN_KEYS),
+            "execution": _write_table(asdict(self.execution), _EXECUTION_KEYS),
+            "analysis": _write_table(asdict(self.analysis), _ANALYSIS_KEYS),
+        }
+
+    def to_toml(self) -> str:
+        return dumps_toml(self.to_toml_dict(), header=f"agglodem study (resolved): {self.name}")
+
+    def identity(self) -> dict:
+        """What decides the result of a point: two studies with the same identity share folders.
+
+        (The agglomerate files themselves are checked against the study when a point needs them.)
+        """
+        d = self.to_toml_dict()
+        d["agglomerate"].pop("directory", None)  # where the files are is not what they are
+        return {"seed": self.seed, **{k: d[k] for k in ("material", "contact", "agglomerate", "run")}}
+
+
+def _study_from_tables(raw: dict) -> Study:
+    from ..setups.agglomerate import PreparationSettings
+
+    unknown = sorted(set(raw) - set(_SECTIONS) - {"preset", "_base_dir"})
+    if unknown:
+        raise InputError(f"unknown section{'s' if len(unknown) > 1 else ''} or key {', '.join(unknown)} in the "
+                         f"study file; known: preset, {', '.join(f'[{s}]' for s in _SECTIONS)}")
+    top = _read_table("study", raw.get("study", {}), _STUDY_KEYS, {"name": "regime-map", "seed": 0})
+
+    mat_defaults = asdict(Material())
+    mat = _read_table("material", raw.get("material", {}), _MATERIAL_KEYS, mat_defaults)
+    material = _wrap("material", Material, **mat)
+
+    contact = _wrap("contact", ContactOptions,
+                    **_read_table("contact", raw.get("contact", {}), _contact_keys(), ContactOptions().to_dict()))
+
+    agg_raw = dict(raw.get("agglomerate", {}))
+    prep_raw = agg_raw.pop("preparation", {})
+    agg = _read_table("agglomerate", agg_raw, _AGGLOMERATE_KEYS,
+                      {"n_particles": 5000, "diameter": 5e-6, "seed": 0, "directory": None})
+    prep = _read_table("agglomerate.preparation", prep_raw, _preparation_keys(), PreparationSettings().to_dict())
+    agg["preparation"] = _wrap("agglomerate.preparation", PreparationSettings, **prep)
+    if agg["directory"] is not None:
+        agg["directory"] = str((Path(raw.get("_base_dir", ".")) / agg["directory"]).resolve())
+    agglomerate = AgglomerateSpec(**agg)
+
+    axes_raw = raw.get("axes")
+    if axes_raw is None:
+        raise InputError("the study file has no [axes]: give velocities_m_s and surface_energies_j_m2")
+    ax = _read_table("axes", axes_raw, _AXES_KEYS, {"rotations": 1})
+    for k in ("velocities", "surface_energies"):
+        if ax[k] is None:
+            raise InputError(f"[axes] needs {k}_{'m_s' if k == 'velocities' else 'j_m2'}")
+    axes = Axes(**ax)
+
+    reps_raw = raw.get("repeats", [])
+    if not isinstance(reps_raw, list):
+        raise InputError("repeats must be an array of tables ([[repeats]])")
+    repeats = []
+    for k, rep in enumerate(reps_raw):
+        r = _read_table(f"repeats[{k}]", rep, _AXES_KEYS, {"rotations": 1})
+        for name in ("velocities", "surface_energies"):
+            if r[name] is None:
+                r[name] = getattr(axes, name)
+        repeats.append(Axes(**r))
+
+    run = RunSpec(**_read_table("run", raw.get("run", {}), _RUN_KEYS, _run_defaults()))
+    _wrap("run", _check_impact_settings, run=run, velocities=axes.velocities)
+    execution = Execution(**_read_table("execution", raw.get("execution", {}), _EXECUTION_KEYS, asdict(Execution())))
+    analysis = AnalysisSpec(**_read_table("analysis", raw.get("analysis", {}), _ANALYSIS_KEYS,
+                                          asdict(AnalysisSpec())))
+    return Study(name=top["name"], seed=top["seed"], material=material, contact=contact, agglomerate=agglomerate,
+                 axes=axes, repeats=tuple(repeats), run=run, execution=execution, analysis=analysis)
+
+
+def _check_impact_settings(run: RunSpec, velocities):
+    """Let `ImpactSettings` check the combination once per velocity (its own rules)."""
+    from ..setups.impact import ImpactSettings
+
+    for v in velocities:
+        ImpactSettings(velocity=v, **{k: x for k, x in run.impact_settings(v, checkpoint_interval=0.0,
+                                                                            threads=None).items()})
+
+
+# --- presets ----------------------------------------------------------------------------------------
+
+#: The regime map of SPEC 11 with the paper's agglomerate (5000 primaries, Table 2), plus four
+#: impact orientations where the paper looks at them: gamma = 0.02 at V = 1, 3, 5 (Fig. 2) and the
+#: rebound points of gamma = 1 (Fig. 5 error bars).
+DEFAULT_PRESET = {
+    "study": {"name": "regime-map", "seed": 0},
+    "agglomerate": {"n_particles": 5000, "diameter_m": 5e-6, "seed": 0},
+    "axes": {"velocities_m_s": [0.002, 0.02, 0.2, 0.5, 1.0, 3.0, 5.0],
+             "surface_energies_j_m2": [1e-7, 1e-6, 1e-5, 4e-5, 1e-4, 1e-3, 1e-2, 2e-2, 1e-1, 1.0],
+             "rotations": 1},
+    "repeats": [
+        {"surface_energies_j_m2": [0.02], "velocities_m_s": [1.0, 3.0, 5.0], "rotations": 4},
+        {"surface_energies_j_m2": [1.0], "velocities_m_s": [0.2, 0.5, 1.0, 3.0, 5.0], "rotations": 4},
+    ],
+}
+
+#: A laptop-sized map: 250 primaries, 3 x 3 points spanning rebound to shattering, 50 us after
+#: contact, two orientations at one point (so that every figure has data).
+QUICK_PRESET = {
+    "study": {"name": "quick", "seed": 0},
+    "agglomerate": {"n_particles": 250, "diameter_m": 5e-6, "seed": 0},
+    "axes": {"velocities_m_s": [0.2, 1.0, 5.0], "surface_energies_j_m2": [1e-4, 1e-2, 1.0], "rotations": 1},
+    "repeats": [{"surface_energies_j_m2": [1e-2], "velocities_m_s": [1.0], "rotations": 2}],
+    "run": {"time_after_contact_s": 50e-6, "snapshot_times_s": [0.0, 1e-6, 10e-6]},
+    "execution": {"checkpoint_interval_s": 30.0},
+}
+
+PRESETS = {"default": DEFAULT_PRESET, "quick": QUICK_PRESET}
+
+
+def _merge(base: dict, override: dict) -> dict:
+    """Tables merge key by key; other values (arrays of tables included) replace."""
+    out = copy.deepcopy(base)
+    for k, v in override.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def load_study(path=None, *, preset=None) -> Study:
+    """A `Study` from a TOML file, a preset name ("default", "quick"), or a file on a preset.
+
+    A file may name its base with a top-level `preset = "quick"`; its tables then override
+    the preset's key by key (`[[repeats]]` replaces the preset's list). Unknown sections or
+    keys, values out of range and empty axes raise InputError naming the key.
+    """
+    raw = {}
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"study file {path} does not exist")
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"{path} is not valid TOML: {exc}") from exc
+    name = raw.pop("preset", None)
+    if name is not None and preset is not None and name != preset:
+        raise InputError(f"the study file names preset {name!r} but {preset!r} was asked for")
+    name = name or preset or ("default" if path is None else None)
+    base = {}
+    if name is not None:
+        if name not in PRESETS:
+            raise InputError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
+        base = PRESETS[name]
+    merged = _merge(base, raw)
+    if path is not None:
+        merged["_base_dir"] = str(path.resolve().parent)  # relative paths in the file are from its folder
+    return _study_from_tables(merged)
+
+
+# --- TOML writing (tomllib only reads) ------------------------------------------------------------
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise InputError(f"cannot write {v!r} to TOML")
+
+
+def dumps_toml(tables: dict, header: str = "") -> str:
+    """TOML text of {section: {key: scalar | list | {subtable}}} or {section: [tables]}."""
+    lines = [f"# {header}", ""] if header else []
+
+    def table(name, body):
+        sub = {k: v for k, v in body.items() if isinstance(v, dict)}
+        lines.append(f"[{name}]")
+        lines.extend(f"{k} = {_toml_value(v)}" for k, v in body.items() if not isinstance(v, dict))
+        lines.append("")
+        for k, v in sub.items():
+            table(f"{name}.{k}", v)
+
+    for name, body in tables.items():
+        if isinstance(body, list):
+            for item in body:
+                lines.append(f"[[{name}]]")
+                lines.extend(f"{k} = {_toml_value(v)}" for k, v in item.items())
+                lines.append("")
+        else:
+            table(name, body)
+    return "\n".join(lines)
