@@ -1,0 +1,21 @@
+"""The verification cases, one module per topic; each case is `case_<name>(quick=False) -> list[CaseResult]`.
+
+  normal        JKR normal law (SPEC 3): key points, inversion, energy per bond cycle
+  wall          Hertz and damping at the wall (SPEC 5)
+  sticking      sticking velocities without and with damping, Delta scaling
+  tangential    Mindlin/Masing, peeling, sliding criteria, oblique sliding (SPEC 4)
+  conservation  momentum and angular momentum, bonds across rebuilds, determinism
+"""
+
+from .normal import JKR_TABLE, case_bond_cycle_energy, case_jkr_inversion, case_jkr_key_points
+from .wall import DAMPED_HERTZ_RESTITUTION, case_damped_restitution, case_hertz_wall
+from .sticking import (
+    DAMPED_STICKING_RATIO,
+    DAMPED_STICKING_RESTITUTION,
+    STICK_RUN_S,
+    case_delta_scaling,
+    case_sticking_damped,
+    case_sticking_undamped,
+)
+from .tangential import MINDLIN_PATH, case_mindlin_masing, case_oblique_sliding, case_peeling, case_sliding_criteria
+from .conservation import case_bond_survives_rebuild, case_conservation, case_determinism, cluster_conservation_drift

@@ -1,0 +1,145 @@
+"""Independent references for the verification cases: no engine code.
+
+Closed forms evaluated with mpmath, scipy quadrature and ODE integrations of SPEC 3 and 5,
+written here from the SPEC and not from the engine's laws.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..physics.contact.normal import CRITICAL_OVERLAP_UNIT
+
+
+def _mp():
+    import mpmath
+
+    mpmath.mp.dps = 50
+    return mpmath
+
+
+def _jkr_exact(a_ratio):
+    """(alpha/alpha_F, P/P_c) at a/a0 = a_ratio, from SPEC 3's closed forms in mpmath."""
+    mp = _mp()
+    x = mp.mpf(a_ratio)
+    alpha_unit = mp.mpf(48) ** (-mp.mpf(1) / 3)  # alpha_F R*/a0^2
+    alpha = (x**2 - mp.mpf(2) / 3 * mp.sqrt(x)) / alpha_unit
+    x32 = x ** mp.mpf(1.5)
+    return alpha, 4 * (x32**2 - x32)
+
+
+def _jkr_root_exact(scaled_overlap):
+    """Largest real root t of t^4 - 2t/3 - A = 0, to ~40 digits (mpmath Newton).
+
+    Started above the root (f is convex for t > 0, so Newton then converges
+    monotonically from the right, even next to the double root at tear-off).
+    """
+    mp = _mp()
+    a = mp.mpf(float(scaled_overlap))
+    start = max(np.roots([1.0, 0.0, 0.0, -2.0 / 3.0, -float(scaled_overlap)]).real)
+    t = mp.mpf(float(start)) * (1 + mp.mpf("1e-3")) + mp.mpf("1e-3")
+    for _ in range(200):
+        step = (t**4 - 2 * t / 3 - a) / (4 * t**3 - mp.mpf(2) / 3)
+        t -= step
+        if abs(step) < mp.mpf("1e-45") * t:
+            break
+    return t
+
+
+def _jkr_pair_ode_restitution(surface_energy, reduced_radius, reduced_mass, e_star, restitution, speed):
+    """Restitution of a head-on JKR contact from an ODE of SPEC 3 and 5 (scipy, no engine code).
+
+    Integrates m* alpha'' = -(P(alpha) + F_d) from bond formation (alpha = 0, rate V)
+    to maximum tension on the way out; from there to tear-off the dashpot is off
+    (k_n < 0), so the energy equation with the work W_tail finishes the cycle
+    (the force is sqrt-singular at tear-off). 0 if the pair sticks.
+    """
+    from scipy.integrate import quad, solve_ivp
+    from scipy.optimize import brentq
+
+    beta = 0.0 if restitution >= 1.0 else -math.log(restitution) / math.hypot(math.pi, math.log(restitution))
+    p_c = 3.0 * math.pi * surface_energy * reduced_radius
+    a0 = (3.0 * reduced_radius * p_c / e_star) ** (1.0 / 3.0)
+    alpha_f = (3.0 * p_c**2 / (16.0 * reduced_radius * e_star**2)) ** (1.0 / 3.0)
+    unit = a0 * a0 / reduced_radius
+    t_max_tension = 2.0 ** (-1.0 / 3.0)
+    alpha_max_tension = (t_max_tension**4 - 2.0 / 3.0 * t_max_tension) * unit
+
+    def rhs(_, y):
+        alpha, rate = y
+        big_a = alpha / unit
+        f = lambda t: t**4 - 2.0 / 3.0 * t - big_a  # noqa: E731
+        t = t_max_tension if f(t_max_tension) >= 0 else brentq(
+            f, t_max_tension, 2.0 + abs(big_a) ** 0.25, xtol=1e-15, rtol=1e-15)
+        x = t**3
+        p = 4.0 * p_c * (x * x - x)
+        k_n = 2.0 * e_star * a0 * t * t * (6.0 * x - 3.0) / (6.0 * x - 1.0)
+        damping = 2.0 * beta * math.sqrt(reduced_mass * k_n) * rate if k_n > 0 else 0.0
+        return [rate, -(p + damping) / reduced_mass]
+
+    def out_at_max_tension(_, y):
+        return y[0] - alpha_max_tension
+
+    out_at_max_tension.terminal = True
+    out_at_max_tension.direction = -1
+    sol = solve_ivp(rhs, [0.0, 2e-5], [0.0, speed], events=out_at_max_tension, method="DOP853",
+                    rtol=1e-12, atol=[alpha_f * 1e-13, speed * 1e-13], max_step=2e-9)
+    if sol.status != 1:
+        return 0.0
+    # work of the attraction from tear-off to maximum tension, along a/a0 (SPEC 3)
+    u = CRITICAL_OVERLAP_UNIT
+
+    def integrand(s):
+        return -4.0 * (s**3 - s**1.5) * (2.0 * s - 1.0 / (3.0 * math.sqrt(s))) / u
+
+    w_tail = quad(integrand, 6.0 ** (-2.0 / 3.0), 2.0 ** (-2.0 / 3.0), epsabs=1e-14, epsrel=1e-13)[0]
+    energy = 0.5 * reduced_mass * sol.y_events[0][0][1] ** 2 - w_tail * p_c * alpha_f
+    return math.sqrt(2.0 * energy / reduced_mass) / speed if energy > 0 else 0.0
+
+
+def _hertz_wall_ode_restitution(restitution, radius, mass, e_star, speed):
+    """Restitution of a damped Hertz sphere-wall impact from an ODE (SPEC 5; scipy only)."""
+    from scipy.integrate import solve_ivp
+
+    beta = -math.log(restitution) / math.hypot(math.pi, math.log(restitution))
+
+    def rhs(_, y):
+        alpha, rate = y
+        alpha = max(alpha, 0.0)
+        k_n = 2.0 * e_star * math.sqrt(radius * alpha)
+        force = 4.0 / 3.0 * e_star * math.sqrt(radius) * alpha**1.5 + 2.0 * beta * math.sqrt(mass * k_n) * rate
+        return [rate, -force / mass]
+
+    def separation(_, y):
+        return y[0]
+
+    separation.terminal = True
+    separation.direction = -1
+    t_c = 2.87 * (mass**2 / (radius * e_star**2 * speed)) ** 0.2
+    sol = solve_ivp(rhs, [0.0, 3 * t_c], [0.0, speed], events=separation, method="DOP853", rtol=1e-12,
+                    atol=[1e-22, speed * 1e-13], first_step=t_c * 1e-6)
+    return -sol.y_events[0][0][1] / speed
+
+
+def _sticking_velocity_formula(pull_off, reduced_mass, e_star, reduced_radius):
+    """V_s = 1.0348 (P_c^5/(m*^3 E*^2 R*))^(1/6) [m/s], with the exact prefactor.
+
+    1/2 m* V_s^2 = W P_c alpha_F (energy per bond cycle), so the prefactor is
+    sqrt(2 W (3/16)^(1/3)) = 1.034835 (W = 0.935503, SPEC 12).
+    """
+    prefactor = math.sqrt(2.0 * _bond_cycle_energy() * (3.0 / 16.0) ** (1.0 / 3.0))
+    return prefactor * (pull_off**5 / (reduced_mass**3 * e_star**2 * reduced_radius)) ** (1.0 / 6.0)
+
+
+def _bond_cycle_energy():
+    """W / (P_c alpha_F) = integral of -P dalpha from -alpha_F to 0 (scipy quad, closed forms)."""
+    from scipy.integrate import quad
+
+    u = CRITICAL_OVERLAP_UNIT
+
+    def integrand(s):  # -P(a) dalpha/da, with s = a/a0
+        return -4.0 * (s**3 - s**1.5) * (2.0 * s - 1.0 / (3.0 * math.sqrt(s))) / u
+
+    return quad(integrand, 6.0 ** (-2.0 / 3.0), (2.0 / 3.0) ** (2.0 / 3.0), epsabs=1e-13, epsrel=1e-13)[0]
