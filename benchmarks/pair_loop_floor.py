@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import impact_throughput  # the benchmark's cases and agglomerate
 
 from agglodem.integrate import stepper
-from agglodem.state.contacts import BONDED, FT_X, FT_Y, FT_Z, U_X, U_Y, U_Z
+from agglodem.physics.contact.history import BONDED, FT_X, FT_Y, FT_Z, U_X, U_Y, U_Z
 
 
 @njit(parallel=True, nogil=True, error_model="numpy")

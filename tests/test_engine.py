@@ -8,7 +8,7 @@ from agglodem.errors import InputError, NumericalInstabilityError
 from agglodem.neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
 from agglodem.physics.materials import Material
 from agglodem.simulation import DomainBox, Simulation
-from agglodem.state.contacts import BONDED, BREAKS, FT_X, N_FLOAT, N_INT
+from agglodem.physics.contact.history import BONDED, BREAKS, FT_X, N_FLOAT, N_INT
 from support import touching_chain
 
 

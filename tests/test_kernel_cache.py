@@ -83,8 +83,9 @@ def test_numba_alone_serves_the_stale_caller(tmp_path):
 def test_the_stepper_is_keyed_to_the_neighbour_list_and_the_contact_laws():
     package = Path(agglodem.__file__).resolve().parent
     names = {str(p.relative_to(package)) for p in _closure(package / "integrate" / "stepper.py", package)}
-    assert {"neighbours/verlet.py", "physics/contact/model.py", "physics/contact/tangential.py",
-            "physics/cube_root.py", "state/contacts.py", "_jit.py"} <= names
+    assert {"neighbours/verlet.py", "physics/contact/compose.py", "physics/contact/tangential.py",
+            "physics/contact/normal.py", "physics/contact/lammps_jkr.py", "physics/cube_root.py",
+            "physics/contact/history.py", "physics/walls.py", "_jit.py"} <= names
     assert not any(name.startswith(("cli/", "plotting/", "sweeps/")) for name in names)
 
 

@@ -9,7 +9,7 @@ from agglodem.physics.contact.compose import apply_contact, lever_arm
 from agglodem.physics.contact.model import ContactOptions
 from agglodem.physics.materials import Material, effective_modulus
 from agglodem.simulation import Simulation
-from agglodem.state.contacts import (BONDED, BRANCH, FT_X, JKR_ROOT, N_FLOAT, N_INT, P_PREV, PEELED, T_2STAR,
+from agglodem.physics.contact.history import (BONDED, BRANCH, FT_X, JKR_ROOT, N_FLOAT, N_INT, P_PREV, PEELED, T_2STAR,
                                      T_STAR, U_X)
 
 

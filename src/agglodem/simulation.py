@@ -19,7 +19,7 @@ from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, 
 from .physics.contact.model import ContactModel, ContactOptions, as_model
 from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time
 from .physics.walls import PlaneWall, wall_table
-from .state.contacts import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
+from .physics.contact.history import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
 
 GRAVITY_M_S2 = 9.81
 

@@ -3,7 +3,7 @@ import pytest
 
 from agglodem.errors import InputError
 from agglodem.io.checkpoint import load_checkpoint, previous_checkpoint_path, save_checkpoint
-from agglodem.state.contacts import N_FLOAT, N_INT
+from agglodem.physics.contact.history import N_FLOAT, N_INT
 
 
 def checkpoint(step):

@@ -4,7 +4,7 @@ import pytest
 
 from agglodem.errors import FileFormatError, InputError
 from agglodem.io.hdf5_state import FORMAT_VERSION, read_header, read_state, write_state
-from agglodem.state.contacts import FLOAT_COLUMNS, INT_COLUMNS, N_FLOAT, N_INT
+from agglodem.physics.contact.history import FLOAT_COLUMNS, INT_COLUMNS, N_FLOAT, N_INT
 
 
 def all_bit_patterns(rng, shape):

@@ -29,7 +29,7 @@ from ..physics.contact.compose import (BLOCK, FORCE_X, FORCE_Y, FORCE_Z, N_STAGE
                                        lever_arm, normal_state, stage_contact)
 from ..physics.contact.normal import jkr_root
 from ..physics.walls import wall_parameters_of
-from ..state.contacts import BONDED
+from ..physics.contact.history import BONDED
 
 STATUS_DONE = 0
 STATUS_NON_FINITE = 2

@@ -14,7 +14,7 @@ are stored as JSON strings and come back as dicts/lists (tuples become lists; Na
 kept). Datasets and attributes keep their insertion order.
 
 A dataset named `history_f` or `history_i` (at the root or in a group) is the per-contact
-history of `agglodem.state.contacts`: it must have the documented shape and dtype, gets a
+history of `agglodem.physics.contact.history`: it must have the documented shape and dtype, gets a
 `columns` attribute (and `column_units` for `history_f`), and its columns are checked on read.
 """
 
@@ -29,7 +29,7 @@ import numpy as np
 from agglodem import __version__
 from agglodem.errors import FileFormatError, InputError
 from agglodem.io.atomic import atomic_path, to_jsonable
-from agglodem.state.contacts import FLOAT_COLUMNS, INT_COLUMNS, N_FLOAT, N_INT
+from agglodem.physics.contact.history import FLOAT_COLUMNS, INT_COLUMNS, N_FLOAT, N_INT
 
 FORMAT_VERSION = 1
 _RESERVED = "agglodem_"
@@ -247,7 +247,7 @@ def _read_dataset(path, ds) -> np.ndarray:
         if found != tuple(expected):
             raise FileFormatError(
                 f"{path}: dataset '{ds.name}' has columns {found}, but this agglodem expects "
-                f"{tuple(expected)} (agglodem.state.contacts); it was written with another "
+                f"{tuple(expected)} (agglodem.physics.contact.history); it was written with another "
                 "contact-history layout"
             )
     return np.asarray(ds[()])

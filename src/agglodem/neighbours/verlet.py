@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._jit import INLINE, JIT, JIT_UNCACHED, PJIT
-from ..state.contacts import BONDED, BREAKS, N_FLOAT, N_INT
+from ..physics.contact.history import BONDED, BREAKS, N_FLOAT, N_INT
 
 #: Use a dense cell table while the grid has at most this many cells per particle.
 DENSE_GRID_CELLS_PER_PARTICLE = 16

@@ -43,9 +43,10 @@ from ..errors import FileFormatError, InputError
 from ..io.hdf5_state import read_state, write_state
 from ..physics.contact.model import ContactModel, ContactOptions, as_model
 from ..physics.contact.normal import critical_overlap, pull_off_force, zero_load_radius
-from ..physics.materials import Material, RAYLEIGH_TIME_DEFAULT_S, pair_parameters, particle_mass, rayleigh_time
+from ..physics.materials import (RAYLEIGH_TIME_DEFAULT_S, TABLE2_TIME_STEPS, Material, pair_parameters, particle_mass,
+                                rayleigh_time)
 from ..simulation import Simulation
-from ..state.contacts import BONDED, BREAKS
+from ..physics.contact.history import BONDED, BREAKS
 
 KIND = "agglomerate"
 #: Layout of the agglomerate file inside the agglodem HDF5 container; bump on any change.
@@ -54,9 +55,9 @@ LAYOUT_VERSION = 1
 #: Largest surface energy accepted [J/m^2] (the study spans 1e-7 to 1).
 MAX_SURFACE_ENERGY = 10.0
 
-#: Table 2 time steps [s] for the default material; another material gets the same
-#: fractions of its Rayleigh time (as `physics.materials.default_time_step`).
-TABLE2_STEPS_S = (1.3e-8, 5.3e-9, 1.1e-9)
+#: Table 2 time steps [s] for the default material, largest first; another material gets the
+#: same fractions of its Rayleigh time (as `physics.materials.default_time_step`).
+TABLE2_STEPS_S = tuple(dt for _, dt in TABLE2_TIME_STEPS)
 
 #: Energy of one bond cycle in units of P_c alpha_F (SPEC 12).
 BOND_ENERGY_FACTOR = 0.935503

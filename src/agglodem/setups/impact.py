@@ -51,7 +51,7 @@ from ..physics.contact.model import as_model
 from ..physics.materials import default_time_step
 from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
-from ..state.contacts import FT_X, FT_Z, U_X, U_Z
+from ..physics.contact.history import FT_X, FT_Z, U_X, U_Z
 
 #: Snapshot times after the first wall contact [s] (paper Figs 3, 4, 8, 9 span 0.2-2345 us).
 DEFAULT_SNAPSHOT_TIMES_S = (0.0, 0.25e-6, 0.5e-6, 1e-6, 2e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 200e-6)

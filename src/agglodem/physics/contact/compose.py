@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from ..._jit import INLINE, JIT
-from ...state.contacts import (BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING,
+from .history import (BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING,
                                T_2STAR, T_STAR, U_X, U_Y, U_Z)
 from .damping import normal_damping_force, tangential_damping_coefficient
 from .normal import (MAX_TENSION_OVERLAP_RATIO, critical_overlap, hertz_contact_radius, hertz_normal_force,

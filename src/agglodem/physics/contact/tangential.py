@@ -11,7 +11,7 @@ import math
 from numba import njit
 
 from ..._jit import INLINE
-from ...state.contacts import LOAD, RELOAD, UNLOAD
+from .history import LOAD, RELOAD, UNLOAD
 from ..cube_root import cube_root
 
 #: Eq. 8 holds for P >= -0.3 P_c, Eq. 7 below (paper; SPEC 4 item 3).

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...physics.contact.tangential import critical_tangential_force, sliding_limit, sliding_limit_eq7, tangential_update
 from ...physics.materials import Material, wall_parameters
-from ...state.contacts import LOAD
+from ...physics.contact.history import LOAD
 from ..references import _mp
 from ..results import check, check_true
 from ..shared import RADIUS, _hertz_contact_time, _mass, _pair_constants, _run_until_apart, _wall_spheres

@@ -1,1 +1,0 @@
-"""Per-particle arrays and per-contact history."""
