@@ -26,7 +26,7 @@ from .._jit import INLINE, JIT, JIT_UNCACHED, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
 from ..physics.contact.compose import (BLOCK, FORCE_X, FORCE_Y, FORCE_Z, N_STAGE, NX, NY, NZ, TANGENTIAL_X,
                                        TANGENTIAL_Y, TANGENTIAL_Z, begin_contact, contact_constants, evaluate_block,
-                                       lever_arm, normal_state, stage_contact)
+                                       lever_arm, normal_state, stage_contact, velocity_arm, wall_lever_arm)
 from ..physics.contact.normal import jkr_root
 from ..physics.walls import wall_parameters_of
 from ..physics.contact.history import BONDED
@@ -265,7 +265,8 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             nx, ny, nz = dx * inv, dy * inv, dz * inv
             li = lever_arm(radii[i], overlap, flags.torque_arm)
             lj = lever_arm(radii[j], overlap, flags.torque_arm)
-            vcx, vcy, vcz = contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas)
+            vcx, vcy, vcz = contact_velocity(i, j, nx, ny, nz, velocity_arm(radii[i], overlap, flags.torque_arm),
+                                             velocity_arm(radii[j], overlap, flags.torque_arm), velocities, omegas)
             arms[0, m] = li
             arms[1, m] = lj
             adhesive = adhesive and p_c > 0.0
@@ -335,9 +336,10 @@ def wall_forces(positions, velocities, omegas, radii, masses, active, walls, wal
                 for c in range(WALL_TOUCHED):
                     wall_terms[row, c] = 0.0
                 continue
-            li = lever_arm(radii[i], overlap, flags.torque_arm)
+            li = wall_lever_arm(radii[i], overlap, flags.torque_arm)
+            lv = velocity_arm(radii[i], overlap, flags.torque_arm)
             # v_c = v_i + l_i w_i x n: the wall is at rest
-            wx, wy, wz = li * omegas[i, 0], li * omegas[i, 1], li * omegas[i, 2]
+            wx, wy, wz = lv * omegas[i, 0], lv * omegas[i, 1], lv * omegas[i, 2]
             vcx = velocities[i, 0] + (wy * nz - wz * ny)
             vcy = velocities[i, 1] + (wz * nx - wx * nz)
             vcz = velocities[i, 2] + (wx * ny - wy * nx)

@@ -38,8 +38,10 @@ from .history import (BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, 
 from .damping import normal_damping_force, tangential_damping_coefficient
 from .normal import (MAX_TENSION_OVERLAP_RATIO, critical_overlap, hertz_contact_radius, hertz_normal_force,
                      jkr_force_from_root, jkr_root_warm, pull_off_force, zero_load_radius)
+from .lammps_jkr import (hertz_critical_normal_force, jkr_critical_normal_force, linear_mindlin_step,
+                         tsuji_damping_prefactor, tsuji_stiffness)
 from .slots import (BREAK_TEAR_OFF, DAMPING_STIFFNESS_JKR, NORMAL_HERTZ, PULL_OFF_PARTICLE, TANGENTIAL_LINEAR,
-                    TANGENTIAL_MINDLIN_DERESIEWICZ)
+                    TANGENTIAL_THORNTON_YIN, TORQUE_ARM_CONTACT, TORQUE_ARM_LAMMPS, TORQUE_ARM_RADIUS)
 from .tangential import (cap_at_sliding_limit, mindlin_increment, peeling_increment, sliding_limit_eq8,
                          sliding_limit_needs_eq7, tangential_advance, tangential_prepare)
 
@@ -63,6 +65,9 @@ _PREPARED = 21
  _NEW_U_Y, _NEW_U_Z, _NEW_T_STAR, _NEW_T_2STAR, _NEW_BRANCH, _NEW_SLIDING) = range(_PREPARED + 13, _PREPARED + 30)
 # ... and the history that step reads (copied in only for the blocks that take it).
 (_T_STAR, _T_2STAR, _BRANCH, _P_PREV) = range(_PREPARED + 30, _PREPARED + 34)
+# the linear spring (LAMMPS) keeps its normal dashpot coefficient eta_n [N s/m] where the
+# Thornton-Yin law keeps the peeling radicand, and its new history in the spring-force rows
+_ETA_N = _RADICAND
 N_STAGE = _PREPARED + 34
 #: Rows the callers read after `evaluate_block`: force on i [N] (FORCE_*), whole tangential
 #: force on i incl. damping [N] (TANGENTIAL_*), and the elastic normal force P [N].
@@ -128,7 +133,7 @@ def begin_contact(hf, hi, row, overlap, p_c, break_overlap, flags):
         return False, False
     hi[row, BONDED] = 1
     # only the Thornton-Yin law peels, and only adhesive contacts: the others start post-peeling
-    hi[row, PEELED] = 1 if p_c == 0.0 or flags.tangential != 0 else 0
+    hi[row, PEELED] = 1 if p_c == 0.0 or flags.tangential != TANGENTIAL_THORNTON_YIN else 0
     hi[row, BRANCH] = LOAD
     for c in range(hf.shape[1]):
         hf[row, c] = 0.0
@@ -382,6 +387,73 @@ def contact_finish(hf, hi, row, nx, ny, nz, p, f_dn, vtx, vty, vtz, fx, fy, fz, 
 
 
 @njit(**INLINE)
+def _prepare_linear_into(stage, k, a, p, params):
+    """Step 2 of the linear spring (LAMMPS): Tsuji's dashpot on (4/3) E* a, v_t, the spring history.
+
+    eta_n = alpha(e) sqrt(m* (4/3) E* a), F_d = eta_n dalpha/dt (docs/lammps-jkr.md); the
+    history (a displacement [m]) is rotated by the step itself. No branch: vectorises.
+    """
+    nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
+    vn = stage[_VCX, k] * nx + stage[_VCY, k] * ny + stage[_VCZ, k] * nz
+    eta_n = tsuji_damping_prefactor(params.damping, stage[_M_RED, k], tsuji_stiffness(params.effective_modulus, a))
+    stage[_P, k] = p
+    stage[_F_DN, k] = eta_n * vn
+    stage[_ETA_N, k] = eta_n
+    stage[_VT_X, k] = stage[_VCX, k] - vn * nx
+    stage[_VT_Y, k] = stage[_VCY, k] - vn * ny
+    stage[_VT_Z, k] = stage[_VCZ, k] - vn * nz
+    stage[_A_T, k] = a
+
+
+@njit(**INLINE)
+def _linear_step_into(stage, k, dt, params):
+    """Step 3 of the linear spring (LAMMPS `tangential mindlin`), damping inside its Coulomb cap.
+
+    The cap is mu |P + 2 P_c| on an adhesive contact, mu |P + F_d| without adhesion (LAMMPS's
+    Hertz wall). Stores the new history in the spring-force rows. No branch: vectorises.
+    """
+    p, f_dn, p_c = stage[_P, k], stage[_F_DN, k], stage[_P_C, k]
+    nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
+    vtx, vty, vtz = stage[_VT_X, k], stage[_VT_Y, k], stage[_VT_Z, k]
+    f_crit = jkr_critical_normal_force(p, p_c) if p_c > 0.0 else hertz_critical_normal_force(p, f_dn)
+    hx, hy, hz, ftx, fty, ftz, sliding = linear_mindlin_step(
+        stage[_FT_X, k], stage[_FT_Y, k], stage[_FT_Z, k], nx, ny, nz, vtx * dt, vty * dt, vtz * dt,
+        stage[_A_T, k], params.effective_shear_modulus, params.tangential_damping_ratio * stage[_ETA_N, k],
+        vtx, vty, vtz, params.friction, f_crit)
+    fn = p + f_dn
+    stage[_STEP, k] = _STEP_LINEAR
+    stage[_FS_X, k] = hx
+    stage[_FS_Y, k] = hy
+    stage[_FS_Z, k] = hz
+    stage[FORCE_X, k] = -fn * nx + ftx
+    stage[FORCE_Y, k] = -fn * ny + fty
+    stage[FORCE_Z, k] = -fn * nz + ftz
+    stage[TANGENTIAL_X, k] = ftx
+    stage[TANGENTIAL_Y, k] = fty
+    stage[TANGENTIAL_Z, k] = ftz
+    stage[_NEW_SLIDING, k] = 1.0 if sliding else 0.0
+
+
+@njit(**INLINE)
+def _evaluate_linear_block(stage, rows, m, hf, hi, dt, params):
+    """Steps 2-4 for a block under the linear spring and Tsuji's dashpot (the `lammps-jkr` set)."""
+    e_star = params.effective_modulus
+    for k in range(m):
+        a, p_el, k_n = normal_state(stage[_ROOT, k], stage[_OVERLAP, k], stage[_R_RED, k], stage[_P_C, k],
+                                    stage[_A0, k], e_star)
+        _prepare_linear_into(stage, k, a, p_el, params)
+    for k in range(m):
+        _linear_step_into(stage, k, dt, params)
+    for k in range(m):
+        row = rows[k]
+        hf[row, FT_X] = stage[_FS_X, k]
+        hf[row, FT_Y] = stage[_FS_Y, k]
+        hf[row, FT_Z] = stage[_FS_Z, k]
+        hf[row, P_PREV] = stage[_P, k]
+        hi[row, SLIDING] = 1 if stage[_NEW_SLIDING, k] != 0.0 else 0
+
+
+@njit(**INLINE)
 def evaluate_block(stage, rows, m, adhesive, hf, hi, dt, params, flags):
     """Steps 1-4 of the module docstring for the m contacts staged in a block.
 
@@ -396,6 +468,9 @@ def evaluate_block(stage, rows, m, adhesive, hf, hi, dt, params, flags):
         if stage[_P_C, k] > 0.0:
             invert_jkr(hf, rows[k], stage[_OVERLAP, k], stage[_R_RED, k], stage[_A0, k])
             stage[_ROOT, k] = hf[rows[k], JKR_ROOT]
+    if flags.tangential == TANGENTIAL_LINEAR:
+        _evaluate_linear_block(stage, rows, m, hf, hi, dt, params)
+        return
     # 2. its state, the normal dashpot and the tangential preparation
     if adhesive:
         for k in range(m):  # vectorised: no branch, contiguous columns
@@ -479,5 +554,17 @@ def apply_contact(hf, hi, row, overlap, nx, ny, nz, vcx, vcy, vcz, reduced_radiu
 
 @njit(**JIT)
 def lever_arm(radius, overlap, torque_arm):
-    """l = R - alpha/2 (default, SPEC 1) or R [m]."""
-    return radius - 0.5 * overlap if torque_arm == 0 else radius
+    """Arm of a pair's tangential force in its torque [m]: R - alpha/2 (default), or R (option "radius")."""
+    return radius if torque_arm == TORQUE_ARM_RADIUS else radius - 0.5 * overlap
+
+
+@njit(**JIT)
+def velocity_arm(radius, overlap, torque_arm):
+    """Arm of the spin in the contact velocity [m]: R - alpha/2 (default), or R ("radius", "lammps")."""
+    return radius - 0.5 * overlap if torque_arm == TORQUE_ARM_CONTACT else radius
+
+
+@njit(**JIT)
+def wall_lever_arm(radius, overlap, torque_arm):
+    """Arm of a wall contact's tangential force in the torque [m]: as a pair's, but R for "lammps"."""
+    return radius if torque_arm == TORQUE_ARM_LAMMPS else lever_arm(radius, overlap, torque_arm)

@@ -36,7 +36,8 @@ _OPTION_CODES = {
     "pull_off_radius": {"effective": slots.PULL_OFF_EFFECTIVE, "particle": slots.PULL_OFF_PARTICLE},
     "bond_break": {"tear_off": slots.BREAK_TEAR_OFF, "max_tension": slots.BREAK_MAX_TENSION},
     "normal_damping_stiffness": {"jkr": slots.DAMPING_STIFFNESS_JKR, "hertz": slots.DAMPING_STIFFNESS_HERTZ},
-    "torque_arm": {"contact": slots.TORQUE_ARM_CONTACT, "radius": slots.TORQUE_ARM_RADIUS},
+    "torque_arm": {"contact": slots.TORQUE_ARM_CONTACT, "radius": slots.TORQUE_ARM_RADIUS,
+                   "lammps": slots.TORQUE_ARM_LAMMPS},
 }
 
 
@@ -51,7 +52,8 @@ class ContactOptions:
     continuous_sliding_limit : T_s = min(Eq. 7, Eq. 8) (default False: switch at -0.3 P_c);
       tangential laws thornton-yin and mindlin-deresiewicz.
     normal_damping_stiffness : "jkr" (dP/dalpha) or "hertz" (2 E* a); damping law restitution.
-    torque_arm : "contact" (R - alpha/2) or "radius" (R).
+    torque_arm : "contact" (R - alpha/2), "radius" (R), or "lammps" (R in the contact velocity,
+      R - alpha/2 in pair torques, R in wall torques, as LAMMPS 2021's granular package).
     """
 
     pull_off_radius: str = "effective"
@@ -203,7 +205,7 @@ NAMED_MODELS = {
     "thornton-yin": ContactModel(),
     # LAMMPS pair_style granular jkr + tangential mindlin + damping tsuji, fix wall/gran hertz/material
     "lammps-jkr": ContactModel(tangential="linear-mindlin", damping="tsuji",
-                               options=ContactOptions(bond_break="max_tension")),
+                               options=ContactOptions(bond_break="max_tension", torque_arm="lammps")),
     # a non-adhesive reference: Hertz with Mindlin-Deresiewicz friction and the paper's dashpot
     "hertz-mindlin": ContactModel(normal="hertz", tangential="mindlin-deresiewicz"),
 }
