@@ -10,6 +10,12 @@ is per process); medians of --repeats.
 
     python benchmarks/impact_throughput.py [--steps 2000] [--repeats 3] [--no-lammps]
         [--order morton|file] [--agglomerate shared/data/agglomerate_5000_lammps.txt]
+        [--baseline-src DIR]
+
+--baseline-src DIR also times the agglodem found in DIR (the `src` folder of another
+checkout, e.g. `git worktree add /tmp/base COMMIT` and DIR = /tmp/base/src) in the same
+invocation, each repeat running the baseline and then this checkout, and prints this
+checkout's speed over the baseline's (the check that a change costs no speed).
 
 The agglomerate is placed 0.1 um above the wall and every primary given (0, 0, -V),
 gravity on, the SPEC domain (as `agglodem impact`); bonds are those with alpha >= 0.
@@ -115,6 +121,8 @@ def main():
     parser.add_argument("--no-lammps", action="store_true")
     parser.add_argument("--order", choices=("morton", "file"), default="morton",
                         help="particle numbering given to both codes (default: Z-order)")
+    parser.add_argument("--baseline-src", default=None,
+                        help="also time the agglodem of this src folder, interleaved, and print the ratio")
     parser.add_argument("--child", nargs=5, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -127,21 +135,30 @@ def main():
     exe = None if args.no_lammps else find_lammps()
     print(f"# {args.steps} steps per run, median of {args.repeats}; load average {os.getloadavg()[0]:.2f}; "
           f"LAMMPS: {lammps_version(exe) if exe else 'not used'}; particle order: {args.order}")
-    print("gamma_J_m2  V_m_s  dt_s     cores  agglodem_pps  lammps_pps  ratio  contacts_per_particle_at_N")
+    if args.baseline_src:
+        print(f"# baseline: the agglodem in {args.baseline_src}, timed before this checkout in each repeat")
+    print("gamma_J_m2  V_m_s  dt_s     cores  agglodem_pps  lammps_pps  ratio  contacts_per_particle_at_N"
+          + ("  baseline_pps  vs_baseline" if args.baseline_src else ""))
     workdir = tempfile.mkdtemp(prefix="agglodem-bench-")
     for gamma, velocity, dt in CASES:
         for cores in args.threads:
-            rates, contacts = [], None
+            rates, base_rates, contacts = [], [], None
+            child = [sys.executable, __file__, "--agglomerate", args.agglomerate, "--order", args.order,
+                     "--child", str(gamma), str(velocity), str(dt), str(args.steps), str(cores)]
             for _ in range(args.repeats):
-                out = subprocess.run(
-                    [sys.executable, __file__, "--agglomerate", args.agglomerate, "--order", args.order,
-                     "--child", str(gamma),
-                     str(velocity), str(dt), str(args.steps), str(cores)],
-                    check=True, capture_output=True, text=True).stdout
+                if args.baseline_src:
+                    env = {**os.environ, "PYTHONPATH": args.baseline_src}
+                    out = subprocess.run(child, check=True, capture_output=True, text=True, env=env).stdout
+                    base_rates.append(json.loads(out.strip().splitlines()[-1])["particle_steps_per_s"])
+                out = subprocess.run(child, check=True, capture_output=True, text=True).stdout
                 run = json.loads(out.strip().splitlines()[-1])
                 rates.append(run["particle_steps_per_s"])
                 contacts = run["contacts_per_particle"]
             ours = statistics.median(rates)
+            vs_base = ""
+            if base_rates:
+                base = statistics.median(base_rates)
+                vs_base = f"  {base:<12.3e}  {ours / base:.3f}"
             theirs, their_contacts = None, None
             if exe:
                 lammps = lammps_rate(args.agglomerate, args.order, gamma, velocity, dt, args.steps, cores,
@@ -150,7 +167,8 @@ def main():
             ratio = f"{ours / theirs:.2f}" if theirs else "-"
             print(f"{gamma:<10g}  {velocity:<5g}  {dt:<7.2g}  {cores:<5d}  {ours:<12.3e}  "
                   f"{(f'{theirs:.3e}' if theirs else '-'):<10}  {ratio:<5}  "
-                  f"{contacts:.2f} / {(f'{their_contacts:.2f}' if their_contacts is not None else '-')}", flush=True)
+                  f"{contacts:.2f} / {(f'{their_contacts:.2f}' if their_contacts is not None else '-')}{vs_base}",
+                  flush=True)
     print(f"# load average after: {os.getloadavg()[0]:.2f}")
 
 

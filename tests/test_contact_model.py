@@ -92,3 +92,39 @@ def test_two_walls_each_act_on_their_side():
 def test_wall_rejects_a_zero_normal():
     with pytest.raises(InputError, match="wall normal must not be zero"):
         agglodem.PlaneWall(normal=(0.0, 0.0, 0.0))
+
+
+def test_an_impact_runs_another_model_and_records_it(tmp_path):
+    """An agglomerate built with the paper's model, impacted with lammps-jkr: the bonds are kept,
+    the tangential springs start unloaded (another law's history), and config.json says which model."""
+    import json
+
+    from golden_cases import agglomerate_path
+
+    agg = agglodem.load_agglomerate(agglomerate_path(0.02))
+    assert agg.model == ContactModel.named("thornton-yin")
+    assert np.any(agg.contacts["history_f"][:, :3] != 0.0)  # prepared springs carry force
+    result = agglodem.impact(agg, 1.0, model="lammps-jkr", end_time=3e-6, early_stop=False,
+                             output=tmp_path / "run", threads=1)
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert config["contact_model"] == ContactModel.named("lammps-jkr").to_dict()
+    assert result.summary["contact_model"]["name"] == "lammps-jkr"
+    from agglodem.setups.impact import ImpactRun, ImpactSettings
+
+    run = ImpactRun(agg, ImpactSettings(velocity=1.0, end_time=3e-6), model="lammps-jkr")
+    assert run.sim.bonds()["i"].size == agg.n_bonds
+    assert np.all(run.sim.pair_hf[:, :6] == 0.0)
+
+
+def test_an_agglomerate_keeps_its_model_in_its_file(tmp_path):
+    from test_agglomerate import FAST
+
+    from agglodem.setups.agglomerate import PreparationSettings
+
+    agg = agglodem.build_agglomerate(20, surface_energy=0.0, seed=2, model="hertz-mindlin", threads=1,
+                                     settings=PreparationSettings(**FAST))
+    path = agg.save(tmp_path / "agg.h5")
+    again = agglodem.load_agglomerate(path)
+    assert again.model == ContactModel.named("hertz-mindlin") and again == agg
+    with pytest.raises(InputError, match="has no adhesion"):
+        agglodem.build_agglomerate(20, surface_energy=0.01, seed=2, model="hertz-mindlin")

@@ -37,7 +37,7 @@ from .history import (BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, 
                                T_2STAR, T_STAR, U_X, U_Y, U_Z)
 from .damping import normal_damping_force, tangential_damping_coefficient
 from .normal import (MAX_TENSION_OVERLAP_RATIO, critical_overlap, hertz_contact_radius, hertz_normal_force,
-                     jkr_force_from_root, jkr_root_warm, pull_off_force, zero_load_radius)
+                     jkr_force_from_root, jkr_root_warm, jkr_stiffness, pull_off_force, zero_load_radius)
 from .lammps_jkr import (hertz_critical_normal_force, jkr_critical_normal_force, linear_mindlin_step,
                          tsuji_damping_prefactor, tsuji_stiffness)
 from .slots import (BREAK_TEAR_OFF, DAMPING_STIFFNESS_JKR, NORMAL_HERTZ, PULL_OFF_PARTICLE, TANGENTIAL_LINEAR,
@@ -187,9 +187,7 @@ def jkr_state(t, p_c, a0, effective_modulus):
     k_n = 2E*a (6x - 3)/(6x - 1) with x = (a/a0)^(3/2) = t^3 (Table 1).
     """
     a = a0 * t * t
-    p = jkr_force_from_root(t, p_c)
-    x = t * t * t
-    return a, p, 2.0 * effective_modulus * a * (6.0 * x - 3.0) / (6.0 * x - 1.0)
+    return a, jkr_force_from_root(t, p_c), jkr_stiffness(a, t * t * t, effective_modulus)
 
 
 @njit(**INLINE)

@@ -130,14 +130,19 @@ def jkr_force_from_root(t, pull_off):
     return 4.0 * pull_off * (t3 * t3 - t3)
 
 
+@njit(**INLINE)
+def jkr_stiffness(contact_radius, x, effective_modulus):
+    """k_n = dP/dalpha = 2E*a (6x - 3)/(6x - 1) [N/m], x = (a/a0)^(3/2) (Table 1): the one formula."""
+    return 2.0 * effective_modulus * contact_radius * (6.0 * x - 3.0) / (6.0 * x - 1.0)
+
+
 @njit(**JIT)
 def jkr_normal_stiffness(contact_radius, zero_load_radius, effective_modulus):
     """k_n = dP/dalpha = 2E*a (6x - 3)/(6x - 1), x = (a/a0)^(3/2) [N/m] (Table 1).
 
     Positive above maximum tension, zero there, negative towards tear-off.
     """
-    x = (contact_radius / zero_load_radius) ** 1.5
-    return 2.0 * effective_modulus * contact_radius * (6.0 * x - 3.0) / (6.0 * x - 1.0)
+    return jkr_stiffness(contact_radius, (contact_radius / zero_load_radius) ** 1.5, effective_modulus)
 
 
 @njit(**JIT)
