@@ -9,36 +9,11 @@ depend on the radii (R*, m*, P_c) are formed in the kernels from these.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
 from ..config import check_known_keys
-from ..errors import InputError
-
-def _check_positive(name, value):
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise InputError(f"{name} must be a positive finite number, got {value!r}")
-
-
-def _check_poisson(name, value):
-    if not (math.isfinite(value) and 0.0 <= value < 0.5):
-        raise InputError(f"{name} must be in [0, 0.5), got {value!r}")
-
-
-def _check_friction(name, value):
-    if not (math.isfinite(value) and value >= 0.0):
-        raise InputError(f"{name} (friction coefficient) must be >= 0, got {value!r}")
-
-
-def _check_restitution(name, value):
-    if not (math.isfinite(value) and 0.0 < value <= 1.0):
-        raise InputError(f"{name} (coefficient of restitution) must be in (0, 1], got {value!r}")
-
-
-def _check_surface_energy(name, value):
-    if not (math.isfinite(value) and value >= 0.0):
-        raise InputError(f"{name} (surface energy, J/m^2) must be >= 0, got {value!r}")
-
+from ..settings.schema import validate
 
 @dataclass(frozen=True, kw_only=True)
 class Material:
@@ -64,25 +39,7 @@ class Material:
     wall_surface_energy: float = 0.0
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if value is not None and not isinstance(value, (int, float)):
-                raise InputError(f"{f.name} must be a number, got {value!r}")
-            if value is not None and isinstance(value, bool):
-                raise InputError(f"{f.name} must be a number, got {value!r}")
-        _check_positive("density", self.density)
-        _check_positive("youngs_modulus", self.youngs_modulus)
-        _check_poisson("poisson_ratio", self.poisson_ratio)
-        _check_friction("friction", self.friction)
-        _check_restitution("restitution", self.restitution)
-        _check_surface_energy("surface_energy", self.surface_energy)
-        if self.wall_youngs_modulus is not None:
-            _check_positive("wall_youngs_modulus", self.wall_youngs_modulus)
-        if self.wall_poisson_ratio is not None:
-            _check_poisson("wall_poisson_ratio", self.wall_poisson_ratio)
-        _check_friction("wall_friction", self.wall_friction)
-        _check_restitution("wall_restitution", self.wall_restitution)
-        _check_surface_energy("wall_surface_energy", self.wall_surface_energy)
+        validate(self)  # ranges and units: agglodem.settings (docs/options.md)
 
     # -- derived wall moduli -------------------------------------------------
     @property

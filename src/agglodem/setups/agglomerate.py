@@ -31,7 +31,7 @@ import math
 import time as wallclock
 import warnings
 from collections.abc import Iterable, Iterator
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -47,13 +47,13 @@ from ..physics.materials import (RAYLEIGH_TIME_DEFAULT_S, TABLE2_TIME_STEPS, Mat
                                 rayleigh_time)
 from ..simulation import Simulation
 from ..physics.contact.history import BONDED, BREAKS
+from ..settings.definitions import MAX_SURFACE_ENERGY
+from ..settings.schema import validate
 
 KIND = "agglomerate"
 #: Layout of the agglomerate file inside the agglodem HDF5 container; bump on any change.
 LAYOUT_VERSION = 1
 
-#: Largest surface energy accepted [J/m^2] (the study spans 1e-7 to 1).
-MAX_SURFACE_ENERGY = 10.0
 
 #: Table 2 time steps [s] for the default material, largest first; another material gets the
 #: same fractions of its Rayleigh time (as `physics.materials.default_time_step`).
@@ -114,26 +114,7 @@ class PreparationSettings:
     skin_fraction: float = 0.5
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise InputError(f"preparation setting {f.name} must be a finite number, got {value!r}")
-        if not 0 < self.insertion_solid_fraction <= 0.3:
-            raise InputError("insertion_solid_fraction must be in (0, 0.3] (random insertion jams near 0.38), "
-                             f"got {self.insertion_solid_fraction!r}")
-        if not 0 <= self.packing_surface_energy <= MAX_SURFACE_ENERGY:
-            raise InputError(f"packing_surface_energy must be in [0, {MAX_SURFACE_ENERGY}] J/m^2, "
-                             f"got {self.packing_surface_energy!r}")
-        for name in ("centripetal_acceleration", "packing_max_time", "packing_kinetic_energy_ratio",
-                     "ramp_time", "relax_max_time", "residual_kinetic_energy", "residual_bond_energy_fraction",
-                     "quiet_time", "min_steps_per_bond_period", "check_interval", "skin_fraction"):
-            if not getattr(self, name) > 0:
-                raise InputError(f"preparation setting {name} must be positive, got {getattr(self, name)!r}")
-        for name in ("drag_rate", "packing_min_time", "relax_min_time"):
-            if getattr(self, name) < 0:
-                raise InputError(f"preparation setting {name} must be >= 0, got {getattr(self, name)!r}")
-        if not (isinstance(self.ramp_updates, int) and self.ramp_updates >= 1):
-            raise InputError(f"ramp_updates must be an integer >= 1, got {self.ramp_updates!r}")
+        validate(self)  # ranges and units: agglodem.settings (docs/options.md)
         if self.packing_min_time > self.packing_max_time or self.relax_min_time > self.relax_max_time:
             raise InputError("a stage's min time must not exceed its max time")
 

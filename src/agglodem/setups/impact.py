@@ -52,12 +52,9 @@ from ..physics.materials import default_time_step
 from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
 from ..physics.contact.history import FT_X, FT_Z, U_X, U_Z
-
-#: Snapshot times after the first wall contact [s] (paper Figs 3, 4, 8, 9 span 0.2-2345 us).
-DEFAULT_SNAPSHOT_TIMES_S = (0.0, 0.25e-6, 0.5e-6, 1e-6, 2e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 200e-6)
-
-#: Default time simulated after the first wall contact [s].
-DEFAULT_TIME_AFTER_CONTACT_S = 200e-6
+from ..physics.materials import Material
+from ..settings.definitions import DEFAULT_SNAPSHOT_TIMES_S, DEFAULT_TIME_AFTER_CONTACT_S
+from ..settings.schema import validate
 
 TIMESERIES_COLUMNS = {
     "time_s": "s",
@@ -111,23 +108,7 @@ class ImpactSettings:
     threads: int | None = None
 
     def __post_init__(self):
-        v = self.velocity
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise InputError(f"velocity must be a positive finite speed in m/s, got {v!r}")
-        for name in ("gap", "sample_interval", "settle_time", "domain_half_width", "domain_height"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be positive, got {value!r}")
-        for name in ("end_time", "dt", "pancake_apex"):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be positive (or omitted), got {value!r}")
-        if not (0 < self.energy_fraction < 1):
-            raise InputError(f"energy_fraction must be in (0, 1), got {self.energy_fraction!r}")
-        if self.checkpoint_interval < 0:
-            raise InputError(f"checkpoint_interval must be >= 0 s, got {self.checkpoint_interval!r}")
-        if any((not math.isfinite(t)) or t < 0 for t in self.snapshot_times):
-            raise InputError("snapshot_times must be >= 0 s")
+        validate(self)  # ranges and units: agglodem.settings (docs/options.md)
         object.__setattr__(self, "snapshot_times", tuple(sorted(float(t) for t in self.snapshot_times)))
 
     def to_dict(self):
@@ -213,16 +194,20 @@ def _source_digest(agglomerate):
 class ImpactRun:
     """One impact, resumable. Use `impact()` unless you need the steps."""
 
-    def __init__(self, agglomerate, settings: ImpactSettings, output=None, *, agglomerate_path=None, model=None):
+    def __init__(self, agglomerate, settings: ImpactSettings, output=None, *, agglomerate_path=None, model=None,
+                 material=None):
         self.agglomerate = agglomerate
         self.settings = settings
-        # the contact model: the agglomerate's unless another is given (docs/model.md)
+        # the contact model and the material: the agglomerate's unless others are given (docs/model.md)
         self.model = agglomerate.model if model is None else as_model(model)
+        if material is not None and not isinstance(material, Material):
+            raise InputError("material must be an agglodem Material")
+        self.material = agglomerate.material if material is None else material
         self.wall = PlaneWall()
         self.output = None if output is None else Path(output)
         radius = float(np.min(agglomerate.radii))
         self.dt = settings.dt if settings.dt is not None else default_time_step(
-            settings.velocity, radius, agglomerate.material)
+            settings.velocity, radius, self.material)
         self.contact_time = contact_time_after_release(settings.gap, settings.velocity)
         self.end_time = (settings.end_time if settings.end_time is not None
                          else self.contact_time + DEFAULT_TIME_AFTER_CONTACT_S)
@@ -238,7 +223,7 @@ class ImpactRun:
             "end_time_s": self.end_time,
             "contact_time_s": self.contact_time,
             "pancake_apex_m": self.pancake_apex,
-            "material": agglomerate.material.to_dict(),
+            "material": self.material.to_dict(),
             "surface_energy_j_m2": float(agglomerate.surface_energy),
             "contact_options": self.model.options.to_dict(),
             "contact_model": self.model.to_dict(),
@@ -256,7 +241,7 @@ class ImpactRun:
         n = positions.shape[0]
         # every primary moves towards the wall at V
         velocities = np.tile(-settings.velocity * np.asarray(self.wall.normal), (n, 1)) + 0.0  # no -0.0
-        material = agglomerate.material.with_surface_energy(agglomerate.surface_energy)
+        material = self.material.with_surface_energy(agglomerate.surface_energy)
         self.sim = Simulation(
             positions, agglomerate.radii, velocities, material, angular_velocities=np.zeros((n, 3)),
             wall=[self.wall], gravity=True, dt=self.dt, model=self.model, contacts=contacts,
@@ -463,7 +448,7 @@ class ImpactRun:
         table = fragment_table(labels, sim.positions, sim.velocities, sim.radii, sim.masses, sim.wall_contacts(),
                                s.velocity, active=sim.active)
         tracked = st.tracker.result()
-        material = self.agglomerate.material
+        material = self.material
         radius = float(np.min(sim.radii))
         summary = {
             "regime": tracked["regime"],
@@ -529,11 +514,13 @@ def _comparable(config):
 
 
 def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=None, overwrite=False,
-           resume=False, progress=False, model=None, **settings):
+           resume=False, progress=False, model=None, material=None, **settings):
     """Drop an agglomerate on the wall at `velocity` [m/s]; see `ImpactSettings` for settings.
 
     agglomerate: an `Agglomerate` or the path of an agglomerate file. model: a
-    `ContactModel` or a named set's name (default: the agglomerate's). output: a run folder
+    `ContactModel` or a named set's name (default: the agglomerate's). material: a `Material`
+    for the impact, its wall settings included (default: the agglomerate's; its surface energy
+    is replaced by the agglomerate's gamma). output: a run folder
     (None: nothing written). resume: continue from the folder's checkpoint (or return the
     finished result). Returns an `ImpactResult`.
     """
@@ -544,7 +531,7 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
         path = Path(agglomerate).resolve()
         agglomerate = load_agglomerate(path)
     cfg = ImpactSettings(velocity=velocity, rotation_seed=rotation_seed, end_time=end_time, **settings)
-    run = ImpactRun(agglomerate, cfg, output, agglomerate_path=path, model=model)
+    run = ImpactRun(agglomerate, cfg, output, agglomerate_path=path, model=model, material=material)
     if output is not None:
         out = Path(output)
         if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():

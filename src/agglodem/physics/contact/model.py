@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 from ...config import check_known_keys
 from ...errors import InputError
+from ...settings.schema import validate
 from . import slots
 
 #: Name -> (code, one line for errors and docs), per slot.
@@ -62,13 +63,7 @@ class ContactOptions:
     torque_arm: str = "contact"
 
     def __post_init__(self):
-        for name, codes in _OPTION_CODES.items():
-            value = getattr(self, name)
-            if value not in codes:
-                raise InputError(f"{name} must be one of {list(codes)}, got {value!r}")
-        for name in ("slide_during_peeling", "continuous_sliding_limit"):
-            if not isinstance(getattr(self, name), bool):
-                raise InputError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        validate(self)  # each option's choices: agglodem.settings (docs/options.md), from _OPTION_CODES
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -121,15 +116,9 @@ class ContactModel:
     name: str = "custom"
 
     def __post_init__(self):
-        for slot, laws in (("normal", NORMAL_LAWS), ("tangential", TANGENTIAL_LAWS), ("damping", DAMPING_LAWS)):
-            if getattr(self, slot) not in laws:
-                raise InputError(f"{slot} law must be one of {list(laws)}, got {getattr(self, slot)!r}")
+        validate(self)  # slots from the law tables, tangential_damping_ratio: agglodem.settings
         if not isinstance(self.options, ContactOptions):
             raise InputError("options must be an agglodem ContactOptions")
-        if self.tangential_damping_ratio is not None and not (
-                isinstance(self.tangential_damping_ratio, (int, float)) and 0 <= self.tangential_damping_ratio <= 10):
-            raise InputError(f"tangential_damping_ratio must be in [0, 10] (or omitted), "
-                             f"got {self.tangential_damping_ratio!r}")
         self._refuse_bad_combinations()
 
     def _refuse_bad_combinations(self):

@@ -1,0 +1,111 @@
+"""docs/options.md from the settings: `python -m agglodem.settings.docs > docs/options.md`.
+
+tests/test_settings.py fails when docs/options.md is not what `options_markdown()` writes.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .definitions import by_group
+from .schema import GROUPS
+
+_INTRO = """\
+# Settings
+
+Every setting of agglodem, by group: its study-file key (`[table] key`, the unit in the name),
+its command-line flag, unit, allowed values, default and meaning. The API takes the same names
+as keyword fields of `Material`, `ContactModel` / `ContactOptions`, `PreparationSettings` and
+`ImpactSettings` (SI units). A value outside the allowed range is refused with a message that
+names the setting, the range and the unit. The contact model is described in docs/model.md, the
+preparation in docs/preparation.md, the study file in docs/study.md.
+
+This file is written by `python -m agglodem.settings.docs > docs/options.md`; do not edit it.
+"""
+
+_NOTES = {
+    "material": "`agglodem build` and `agglodem impact` take these flags (at impact they change the "
+                "agglomerate's material; its surface energy stays the one it was prepared with).",
+    "wall": "In the study file these keys are in `[material]`.",
+    "model": "`--contact-model NAME` (`[model] name`) picks a named set; the other settings change it. "
+             "Without a name a model starts from \"thornton-yin\" at `agglodem build` and in a study, and "
+             "from the agglomerate's model at `agglodem impact`. The options of a law that is not chosen "
+             "are refused (docs/model.md).",
+    "preparation": "`agglodem build` takes these flags; in the study file they are in "
+                   "`[agglomerate.preparation]`.",
+    "impact": "`agglodem impact` takes these flags; in the study file they are in `[run]`.",
+}
+
+
+def _default(s) -> str:
+    if s.required:
+        return "required"
+    v = s.default
+    if v is None:
+        return "omitted"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, tuple):
+        return ", ".join(_number(x) for x in v)
+    return _number(v)
+
+
+def _number(v) -> str:
+    if isinstance(v, int) and not isinstance(v, bool):
+        return str(v)
+    return "inf" if math.isinf(v) else f"{v:g}"
+
+
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|")
+
+
+def _laws() -> list[str]:
+    """The laws of each slot and the named sets, with their one line from physics/contact/model.py."""
+    from ..physics.contact import model
+
+    lines = ["", "Laws (docs/model.md):", ""]
+    for slot, table in (("normal", model.NORMAL_LAWS), ("tangential", model.TANGENTIAL_LAWS),
+                        ("damping", model.DAMPING_LAWS)):
+        for name, (_, doc) in table.items():
+            lines.append(f"- {slot} `{name}`: {doc}")
+    lines += ["", "Named sets (`--contact-model`, `[model] name`):", ""]
+    for name, m in model.NAMED_MODELS.items():
+        lines.append(f"- `{name}`: normal `{m.normal}`, tangential `{m.tangential}`, damping `{m.damping}`"
+                     + "".join(f", {k} `{v}`" for k, v in m.options.to_dict().items()
+                               if v != getattr(model.ContactOptions(), k)))
+    return lines
+
+
+def help_line(s) -> str:
+    """The --help text of a setting's flag: meaning, unit, allowed values, default."""
+    unit = f" [{s.unit}]" if s.unit else ""
+    allowed = "" if s.kind in ("bool", "choice") else f" Allowed: {s.allowed()}."
+    default = "" if s.required else f" Default: {_default(s)}." if not s.unset else f" Not given: {s.unset}."
+    return f"{s.doc}{unit}.{allowed}{default}"
+
+
+def options_markdown() -> str:
+    """The whole of docs/options.md."""
+    lines = [_INTRO]
+    for group, title in GROUPS.items():
+        lines += [f"## {title}", "", _NOTES[group], "",
+                  "| setting | study file | CLI flag | unit | allowed | default | meaning |",
+                  "|---|---|---|---|---|---|---|"]
+        for s in by_group(group):
+            toml = f"`[{s.table}] {s.toml}`" if s.toml else "–"
+            flag = f"`{s.flag}`" + (f", `{s.short}`" if s.short else "") if s.flag else "–"
+            if s.flag and s.kind == "bool":
+                flag = f"`{s.flag}/--no-{s.flag[2:]}`"
+            lines.append(f"| `{s.name}` | {toml} | {flag} | {s.unit or '–'} | {_cell(s.allowed())} | "
+                         f"{_cell(_default(s))} | {_cell(s.doc + (f'; not given: {s.unset}' if s.unset else ''))} |")
+        if group == "model":
+            lines += _laws()
+        lines.append("")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(options_markdown(), end="")
