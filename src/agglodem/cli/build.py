@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from ..errors import AgglodemError, InputError
+from ._settings import given, setting_options
 
 
 def family_file_name(surface_energy):
@@ -52,28 +53,27 @@ def _line(label, m, wall):
 @click.option("--output", "-o", type=click.Path(), required=True,
               help="Agglomerate file (one gamma) or folder (one gamma_<G>.h5 per gamma).")
 @click.option("--overwrite", is_flag=True, help="Replace existing agglomerate files.")
-@click.option("--centripetal-acceleration", type=float, default=None,
-              help="Packing pull a_c [m/s^2] (default: PreparationSettings, 1e4).")
-@click.option("--drag-rate", type=float, default=None, help="Preparation drag rate c [1/s] (default 5e4).")
-@click.option("--packing-surface-energy", type=float, default=None,
-              help="gamma during the pull [J/m^2] (default 1e-3).")
+@setting_options("material", "wall", "model", "preparation")
 @click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
-def command(n_particles, surface_energy, more_surface_energies, seed, diameter, output, overwrite,
-            centripetal_acceleration, drag_rate, packing_surface_energy, threads, progress):
-    """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G."""
+def command(n_particles, surface_energy, more_surface_energies, seed, diameter, output, overwrite, threads, progress,
+            **kwargs):
+    """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G.
+
+    Material, wall, contact-model and preparation settings are flags too (docs/options.md).
+    """
+    from ..settings.resolve import contact_model, material
     from ..setups.agglomerate import PreparationSettings, check_surface_energies, iter_family
 
     gammas = [*surface_energy, *more_surface_energies]
-    overrides = {k: v for k, v in (("centripetal_acceleration", centripetal_acceleration),
-                                   ("drag_rate", drag_rate),
-                                   ("packing_surface_energy", packing_surface_energy)) if v is not None}
     start = time.perf_counter()
     written = []
     try:
+        materials, models = given(kwargs, "material", "wall"), given(kwargs, "model")
+        settings = PreparationSettings(**given(kwargs, "preparation"))
         _, gammas = check_surface_energies(gammas)
-        settings = PreparationSettings(**overrides)
         family = iter_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
+                             material=material(materials), model=contact_model(models) if models else None,
                              progress=progress, threads=threads)  # checks its input; builds when iterated
         paths = _targets(output, gammas, overwrite)
         for k, (agglomerate, path) in enumerate(zip(family, paths)):

@@ -1,0 +1,56 @@
+"""Command-line options made from the settings (agglodem.settings, docs/options.md).
+
+`setting_options(groups)` adds one option per setting of the groups, each defaulting to None
+("not given": the API's default applies); `given(kwargs, groups)` takes their values back out
+of a command's keyword arguments, checked, as {setting name: value}.
+"""
+
+import click
+
+from ..settings.definitions import by_group
+from ..settings.docs import help_line
+from ._common import float_list
+
+
+def _floats(ctx, param, value):
+    return None if value is None else tuple(float_list(value))
+
+
+def _option(s):
+    decls = [s.flag, *([s.short] if s.short else []), s.name]
+    kw = {"default": None, "required": s.required, "help": help_line(s)}
+    if s.kind == "bool":
+        decls[0] = f"{s.flag}/--no-{s.flag[2:]}"
+    elif s.kind == "choice":
+        kw["type"] = click.Choice(s.allowed_choices())
+    elif s.kind == "floats":
+        kw.update(type=str, callback=_floats, metavar="T1,T2,...")
+    else:
+        kw["type"] = {"float": click.FLOAT, "int": click.INT}[s.kind]
+    return click.option(*decls, **kw)
+
+
+def _settings(groups, exclude=()):
+    return [s for s in by_group(*groups) if s.flag is not None and s.name not in exclude]
+
+
+def setting_options(*groups, exclude=()):
+    """Decorator adding the options of the settings of `groups` (all but those in `exclude`)."""
+
+    def decorate(func):
+        for s in reversed(_settings(groups, exclude)):
+            func = _option(s)(func)
+        return func
+
+    return decorate
+
+
+def given(kwargs, *groups, exclude=()):
+    """Pop the settings of `groups` from `kwargs`; {name: value} of those given, each checked
+    (InputError naming the flag, the range and the unit)."""
+    out = {}
+    for s in _settings(groups, exclude):
+        value = kwargs.pop(s.name)
+        if value is not None:
+            out[s.name] = s.check(value, s.flag)
+    return out
