@@ -1,6 +1,6 @@
 """A regime-map study (SPEC 11): a study file, its points, and running them on Dask.
 
-A study is a base configuration (material, contact options, agglomerate, impact settings)
+A study is a base configuration (material, contact model, agglomerate, impact settings)
 plus axes: impact velocities V, surface energies gamma, and a number of random impact
 orientations ("rotations", the paper's four impact locations). Every (gamma, V, rotation)
 is one point, run as one `agglodem.impact` in its own folder; one agglomerate per gamma is
@@ -18,7 +18,7 @@ Output folder:
 Restarting the same study in the same folder skips finished points and continues the
 others from their checkpoints (`impact(..., resume=True)`). Changing the axes of a study
 adds or drops points; changing anything that decides a point's result (material, contact
-options, agglomerate, impact settings, base seed) is refused: that is another study.
+model, agglomerate, impact settings, base seed) is refused: that is another study.
 
 Execution: one Dask task per unfinished point on a `distributed.LocalCluster` (one
 single-threaded worker process per point) or on an existing scheduler. A task whose

@@ -78,7 +78,7 @@ def _prepare_packing(spec: dict, cache: str):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         packing = pack(spec["n_particles"], 0.5 * spec["diameter"], seed=spec["seed"], material=spec["material"],
-                       options=spec["options"], settings=spec["settings"], threads=spec["threads"])
+                       model=spec["model"], settings=spec["settings"], threads=spec["threads"])
     with atomic_path(cache) as tmp:
         tmp.write_bytes(pickle.dumps((key, packing)))
     return packing, [f"packing: {w.message}" for w in caught]
@@ -92,7 +92,7 @@ def _prepare_member(packed, spec: dict, surface_energy: float, path: str):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         agglomerate = finish(packing, surface_energy, seed=spec["seed"], material=spec["material"],
-                             options=spec["options"], settings=spec["settings"], threads=spec["threads"])
+                             model=spec["model"], settings=spec["settings"], threads=spec["threads"])
     agglomerate.save(path)
     return path, notes + [f"gamma = {surface_energy:g}: {w.message}" for w in caught]
 
@@ -238,10 +238,10 @@ def _execute(study, out, todo, have, build, report, *, workers, scheduler, clien
         if build:
             (out / "agglomerates").mkdir(exist_ok=True)
             spec = {"n_particles": study.agglomerate.n_particles, "diameter": study.agglomerate.diameter,
-                    "seed": study.agglomerate.seed, "material": study.material, "options": study.contact,
+                    "seed": study.agglomerate.seed, "material": study.material, "model": study.model,
                     "settings": study.agglomerate.preparation, "threads": study.execution.threads_per_point}
             spec["key"] = {"n_particles": spec["n_particles"], "diameter": spec["diameter"], "seed": spec["seed"],
-                           "material": study.material.to_dict(), "options": study.contact.to_dict(),
+                           "material": study.material.to_dict(), "model": study.model.to_dict(),
                            "settings": study.agglomerate.preparation.to_dict()}
             echo(f"preparing {len(build)} agglomerate(s) of {study.agglomerate.n_particles} primaries "
                  f"(one packing, one gamma ramp each)")

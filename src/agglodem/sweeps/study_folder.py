@@ -114,13 +114,13 @@ def check_agglomerate(agglomerate, study: Study, surface_energy, path) -> None:
     wanted = {
         "surface_energy_j_m2": float(surface_energy), "n_particles": spec.n_particles, "diameter_m": spec.diameter,
         "seed": spec.seed, "material": study.material.with_surface_energy(0.0).to_dict(),
-        "contact": study.contact.to_dict(), "preparation": spec.preparation.to_dict(),
+        "model": study.model.to_dict(), "preparation": spec.preparation.to_dict(),
     }
     found = {
         "surface_energy_j_m2": float(agglomerate.surface_energy), "n_particles": agglomerate.n_particles,
         "diameter_m": 2.0 * radius, "seed": agglomerate.seed,
         "material": agglomerate.material.with_surface_energy(0.0).to_dict(),
-        "contact": agglomerate.options.to_dict(), "preparation": agglomerate.settings.to_dict(),
+        "model": agglomerate.model.to_dict(), "preparation": agglomerate.settings.to_dict(),
     }
     if math.isclose(found["diameter_m"], wanted["diameter_m"], rel_tol=1e-12):
         found["diameter_m"] = wanted["diameter_m"]

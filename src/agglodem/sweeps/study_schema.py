@@ -2,7 +2,10 @@
 
 TOML sections and keys (SI units in the key names), how each value is checked, the frozen
 dataclasses a study loads into (`Study` and its sections, `Point`), the presets ("default",
-"quick") a file may start from, and the TOML writer for the resolved study. Running a study is
+"quick") a file may start from, and the TOML writer for the resolved study. The keys of
+[material], [model], [agglomerate.preparation] and [run] are settings of `agglodem.settings`
+(docs/options.md), checked there; the study's own tables ([study], [agglomerate], [axes],
+[execution], [analysis]) are defined here. Running a study is
 `agglodem.sweeps.study_execution`; the public entry is `agglodem.sweeps.study`.
 """
 
@@ -12,14 +15,16 @@ import copy
 import json
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..physics.contact.model import ContactOptions
+from ..physics.contact.model import ContactModel, ContactOptions
 from ..physics.materials import Material
+from ..settings.definitions import MAX_SURFACE_ENERGY, by_table
+from ..settings.resolve import contact_model
 
 REGIMES = ("rebound", "vibration", "fragmentation", "pancaking", "shattering")
 MASTER_CURVE_MODELS = ("weibull", "power_law")
@@ -105,6 +110,29 @@ def _read_table(section, table, keys, defaults):
     return out
 
 
+def _read_settings(section, table, settings, extra=()):
+    """{setting name: value} of the keys a TOML table gives (`agglodem.settings` checks each);
+    unknown keys are errors, absent ones are left out (the dataclass defaults apply)."""
+    if not isinstance(table, dict):
+        raise InputError(f"[{section}] must be a table, got {table!r}")
+    by_key = {s.toml: s for s in settings}
+    unknown = sorted(set(table) - set(by_key) - set(extra))
+    if unknown:
+        raise InputError(f"unknown key{'s' if len(unknown) > 1 else ''} {', '.join(unknown)} in [{section}]; "
+                         f"known keys: {', '.join(sorted(by_key))}")
+    return {by_key[k].name: by_key[k].check_toml(v, section) for k, v in table.items() if k in by_key}
+
+
+def _write_settings(values, settings):
+    """{toml key: value} of the settings' values, None values left out (TOML has no null)."""
+    out = {}
+    for s in settings:
+        value = values[s.name]
+        if value is not None:
+            out[s.toml] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
 def _write_table(fields_values, keys):
     """{toml key: value} of a section, None values left out (TOML has no null)."""
     out = {}
@@ -124,48 +152,10 @@ def _wrap(section, func, **kwargs):
         raise InputError(f"[{section}]: {exc}") from exc
 
 
-# [material]: Material without gamma (gamma is an axis)
-_MATERIAL_KEYS = (
-    _Key("density_kg_m3", "density", "float", "positive"),
-    _Key("youngs_modulus_pa", "youngs_modulus", "float", "positive"),
-    _Key("poisson_ratio", "poisson_ratio", "float", "nonnegative"),
-    _Key("friction", "friction", "float", "nonnegative"),
-    _Key("restitution", "restitution", "float", "positive"),
-    _Key("wall_youngs_modulus_pa", "wall_youngs_modulus", "float", "positive", optional=True),
-    _Key("wall_poisson_ratio", "wall_poisson_ratio", "float", "nonnegative", optional=True),
-    _Key("wall_friction", "wall_friction", "float", "nonnegative"),
-    _Key("wall_restitution", "wall_restitution", "float", "positive"),
-    _Key("wall_surface_energy_j_m2", "wall_surface_energy", "float", "nonnegative"),
-)
-
-
-def _contact_keys():
-    keys = []
-    for f in fields(ContactOptions):
-        default = getattr(ContactOptions(), f.name)
-        keys.append(_Key(f.name, f.name, "bool" if isinstance(default, bool) else "str"))
-    return tuple(keys)
-
-
-#: Unit suffixes of the preparation settings in the study file (a setting not listed is unitless).
-_PREPARATION_UNITS = {
-    "centripetal_acceleration": "m_s2", "packing_surface_energy": "j_m2", "drag_rate": "1_s",
-    "packing_min_time": "s", "packing_max_time": "s", "ramp_time": "s", "relax_min_time": "s",
-    "relax_max_time": "s", "residual_kinetic_energy": "j", "quiet_time": "s", "check_interval": "s",
-}
-
-
-def _preparation_keys():
-    from ..setups.agglomerate import PreparationSettings
-
-    keys = []
-    for f in fields(PreparationSettings):
-        default = getattr(PreparationSettings(), f.name)
-        unit = _PREPARATION_UNITS.get(f.name)
-        name = f"{f.name}_{unit}" if unit else f.name
-        kind = "int" if isinstance(default, int) and not isinstance(default, bool) else "float"
-        keys.append(_Key(name, f.name, kind, "nonnegative"))
-    return tuple(keys)
+def _model_values(model: ContactModel) -> dict:
+    """{setting name: value} of a contact model: its name, slots and options, flat as in [model]."""
+    d = model.to_dict()
+    return {**{k: v for k, v in d.items() if k != "options"}, **d["options"]}
 
 
 _AGGLOMERATE_KEYS = (
@@ -179,20 +169,6 @@ _AXES_KEYS = (
     _Key("velocities_m_s", "velocities", "floats", "positive"),
     _Key("surface_energies_j_m2", "surface_energies", "floats", "positive"),
     _Key("rotations", "rotations", "int", "positive"),
-)
-
-_RUN_KEYS = (
-    _Key("time_after_contact_s", "time_after_contact", "float", "positive"),
-    _Key("dt_s", "dt", "float", "positive", optional=True),
-    _Key("sample_interval_s", "sample_interval", "float", "positive"),
-    _Key("snapshot_times_s", "snapshot_times", "floats", "nonnegative"),
-    _Key("early_stop", "early_stop", "bool"),
-    _Key("settle_time_s", "settle_time", "float", "positive"),
-    _Key("energy_fraction", "energy_fraction", "float", "fraction"),
-    _Key("pancake_apex_m", "pancake_apex", "float", "positive", optional=True),
-    _Key("gap_m", "gap", "float", "positive"),
-    _Key("domain_half_width_m", "domain_half_width", "float", "positive"),
-    _Key("domain_height_m", "domain_height", "float", "positive"),
 )
 
 _EXECUTION_KEYS = (
@@ -212,7 +188,9 @@ _STUDY_KEYS = (
     _Key("seed", "seed", "int", "nonnegative"),
 )
 
-_SECTIONS = ("study", "material", "contact", "agglomerate", "axes", "repeats", "run", "execution", "analysis")
+#: [contact] is the name of the options' table before [model] held them; still read.
+_SECTIONS = ("study", "material", "model", "contact", "agglomerate", "axes", "repeats", "run", "execution",
+             "analysis")
 
 
 # --- the study dataclasses ----------------------------------------------------------------------
@@ -266,8 +244,6 @@ class Axes:
             if len(set(labels)) != len(labels):
                 raise InputError(f"[{section}] {name}_{unit} has values that agree to 6 significant digits "
                                  f"({list(values)}); point folders are named from them")
-        from ..setups.agglomerate import MAX_SURFACE_ENERGY
-
         too_big = [g for g in self.surface_energies if g > MAX_SURFACE_ENERGY]
         if too_big:
             raise InputError(f"[{section}] surface_energies_j_m2 must be <= {MAX_SURFACE_ENERGY:g}, got {too_big}")
@@ -310,11 +286,7 @@ class RunSpec:
 
 
 def _run_defaults():
-    from ..setups.impact import DEFAULT_TIME_AFTER_CONTACT_S, ImpactSettings
-
-    d = {f.name: f.default for f in fields(ImpactSettings) if f.name != "velocity"}
-    d["time_after_contact"] = DEFAULT_TIME_AFTER_CONTACT_S
-    return d
+    return {s.name: s.default for s in by_table("run")}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -376,7 +348,7 @@ class Study:
     name: str = "regime-map"
     seed: int = 0
     material: Material = field(default_factory=Material)
-    contact: ContactOptions = field(default_factory=ContactOptions)
+    model: ContactModel = field(default_factory=lambda: ContactModel.named("thornton-yin"))
     agglomerate: AgglomerateSpec = field(default_factory=AgglomerateSpec)
     axes: Axes
     repeats: tuple = ()
@@ -386,6 +358,9 @@ class Study:
 
     def __post_init__(self):
         self.axes.check()
+        if not self.model.adhesive:
+            raise InputError(f"[model] normal law {self.model.normal!r} has no adhesion, and a study's surface "
+                             "energies are positive: use the normal law 'jkr'")
         for k, rep in enumerate(self.repeats):
             section = f"repeats[{k}]"
             rep.check(section)
@@ -394,6 +369,11 @@ class Study:
                 if off:
                     raise InputError(f"[{section}] {name}_{unit} {off} not on the [axes] {name}_{unit} "
                                      f"{list(getattr(self.axes, name))}; repeats choose points of the map")
+
+    @property
+    def contact(self) -> ContactOptions:
+        """The contact options of the study's model."""
+        return self.model.options
 
     # -- points --
     def points(self) -> list[Point]:
@@ -428,14 +408,14 @@ class Study:
         """The resolved study as TOML tables (every key; unit in each key name)."""
         return {
             "study": {"name": self.name, "seed": self.seed},
-            "material": _write_table(asdict(self.material), _MATERIAL_KEYS),
-            "contact": _write_table(self.contact.to_dict(), _contact_keys()),
+            "material": _write_settings(asdict(self.material), by_table("material")),
+            "model": _write_settings(_model_values(self.model), by_table("model")),
             "agglomerate": {**_write_table(vars(self.agglomerate), _AGGLOMERATE_KEYS),
-                            "preparation": _write_table(self.agglomerate.preparation.to_dict(),
-                                                        _preparation_keys())},
+                            "preparation": _write_settings(self.agglomerate.preparation.to_dict(),
+                                                           by_table("agglomerate.preparation"))},
             "axes": _write_table(asdict(self.axes), _AXES_KEYS),
             "repeats": [_write_table(asdict(r), _AXES_KEYS) for r in self.repeats],
-            "run": _write_table(asdict(self.run), _RUN_KEYS),
+            "run": _write_settings(asdict(self.run), by_table("run")),
             "execution": _write_table(asdict(self.execution), _EXECUTION_KEYS),
             "analysis": _write_table(asdict(self.analysis), _ANALYSIS_KEYS),
         }
@@ -450,7 +430,7 @@ class Study:
         """
         d = self.to_toml_dict()
         d["agglomerate"].pop("directory", None)  # where the files are is not what they are
-        return {"seed": self.seed, **{k: d[k] for k in ("material", "contact", "agglomerate", "run")}}
+        return {"seed": self.seed, **{k: d[k] for k in ("material", "model", "agglomerate", "run")}}
 
 
 def _study_from_tables(raw: dict) -> Study:
@@ -462,18 +442,22 @@ def _study_from_tables(raw: dict) -> Study:
                          f"study file; known: preset, {', '.join(f'[{s}]' for s in _SECTIONS)}")
     top = _read_table("study", raw.get("study", {}), _STUDY_KEYS, {"name": "regime-map", "seed": 0})
 
-    mat_defaults = asdict(Material())
-    mat = _read_table("material", raw.get("material", {}), _MATERIAL_KEYS, mat_defaults)
-    material = _wrap("material", Material, **mat)
+    material = _wrap("material", Material,
+                     **_read_settings("material", raw.get("material", {}), by_table("material")))
 
-    contact = _wrap("contact", ContactOptions,
-                    **_read_table("contact", raw.get("contact", {}), _contact_keys(), ContactOptions().to_dict()))
-
+    model = _read_settings("model", raw.get("model", {}), by_table("model"))
+    options = {s.name for s in by_table("model") if s.owner == "ContactOptions"}
+    legacy = _read_settings("contact", raw.get("contact", {}), [s for s in by_table("model") if s.name in options])
+    both = sorted(set(legacy) & set(model))
+    if both:
+        raise InputError(f"{', '.join(both)} given in [model] and in [contact]; [model] holds the options now: "
+                         "drop [contact]")
+    model = _wrap("model", contact_model, values={**legacy, **model})
     agg_raw = dict(raw.get("agglomerate", {}))
     prep_raw = agg_raw.pop("preparation", {})
     agg = _read_table("agglomerate", agg_raw, _AGGLOMERATE_KEYS,
                       {"n_particles": 5000, "diameter": 5e-6, "seed": 0, "directory": None})
-    prep = _read_table("agglomerate.preparation", prep_raw, _preparation_keys(), PreparationSettings().to_dict())
+    prep = _read_settings("agglomerate.preparation", prep_raw, by_table("agglomerate.preparation"))
     agg["preparation"] = _wrap("agglomerate.preparation", PreparationSettings, **prep)
     if agg["directory"] is not None:
         agg["directory"] = str((Path(raw.get("_base_dir", ".")) / agg["directory"]).resolve())
@@ -499,12 +483,12 @@ def _study_from_tables(raw: dict) -> Study:
                 r[name] = getattr(axes, name)
         repeats.append(Axes(**r))
 
-    run = RunSpec(**_read_table("run", raw.get("run", {}), _RUN_KEYS, _run_defaults()))
+    run = RunSpec(**{**_run_defaults(), **_read_settings("run", raw.get("run", {}), by_table("run"))})
     _wrap("run", _check_impact_settings, run=run, velocities=axes.velocities)
     execution = Execution(**_read_table("execution", raw.get("execution", {}), _EXECUTION_KEYS, asdict(Execution())))
     analysis = AnalysisSpec(**_read_table("analysis", raw.get("analysis", {}), _ANALYSIS_KEYS,
                                           asdict(AnalysisSpec())))
-    return Study(name=top["name"], seed=top["seed"], material=material, contact=contact, agglomerate=agglomerate,
+    return Study(name=top["name"], seed=top["seed"], material=material, model=model, agglomerate=agglomerate,
                  axes=axes, repeats=tuple(repeats), run=run, execution=execution, analysis=analysis)
 
 
