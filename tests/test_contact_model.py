@@ -36,7 +36,7 @@ def test_named_sets_and_their_round_trip():
     (dict(tangential="linear-mindlin"), "damping 'tsuji' and tangential 'linear-mindlin' come together"),
     (dict(damping="tsuji"), "damping 'tsuji' and tangential 'linear-mindlin' come together"),
     (dict(tangential_damping_ratio=0.9), "tangential_damping_ratio belongs to the tangential law 'linear-mindlin'"),
-    (dict(normal="dmt"), "normal law must be one of"),
+    (dict(normal="dmt"), "normal must be one of"),
 ])
 def test_bad_combinations_are_refused_with_what_to_change(kwargs, message):
     with pytest.raises(InputError, match=message):
