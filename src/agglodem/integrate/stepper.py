@@ -24,7 +24,7 @@ from numba import njit, prange
 
 from .._jit import INLINE, JIT, JIT_UNCACHED, PJIT
 from ..neighbours.verlet import candidate_pairs, merge_history, particle_pair_index
-from ..physics.contact.compose import (BLOCK, FORCE_X, FORCE_Y, FORCE_Z, N_STAGE, NX, NY, NZ, TANGENTIAL_X,
+from ..physics.contact.compose import (BLOCK, CALLER_A, CALLER_B, FORCE_X, FORCE_Y, FORCE_Z, N_STAGE, NX, NY, NZ, TANGENTIAL_X,
                                        TANGENTIAL_Y, TANGENTIAL_Z, begin_contact, contact_constants, evaluate_block,
                                        lever_arm, normal_state, stage_contact, velocity_arm, wall_lever_arm)
 from ..physics.contact.normal import jkr_root
@@ -241,7 +241,6 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
     for b in prange((n_pairs + BLOCK - 1) // BLOCK):
         stage = np.empty((N_STAGE, BLOCK))
         rows = np.empty(BLOCK, dtype=np.int64)
-        arms = np.empty((2, BLOCK))
         m = 0
         adhesive = True  # every contact of the block: the vectorised JKR pass
         for p in range(b * BLOCK, min((b + 1) * BLOCK, n_pairs)):
@@ -267,8 +266,8 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             lj = lever_arm(radii[j], overlap, flags.torque_arm)
             vcx, vcy, vcz = contact_velocity(i, j, nx, ny, nz, velocity_arm(radii[i], overlap, flags.torque_arm),
                                              velocity_arm(radii[j], overlap, flags.torque_arm), velocities, omegas)
-            arms[0, m] = li
-            arms[1, m] = lj
+            stage[CALLER_A, m] = li
+            stage[CALLER_B, m] = lj
             adhesive = adhesive and p_c > 0.0
             m = stage_contact(stage, rows, m, p, overlap, nx, ny, nz, vcx, vcy, vcz, formed, r_red, m_red, p_c,
                               a0, mxt, hf, hi)
@@ -281,7 +280,7 @@ def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pa
             cx = ny * tz - nz * ty
             cy = nz * tx - nx * tz
             cz = nx * ty - ny * tx
-            li, lj = arms[0, k], arms[1, k]
+            li, lj = stage[CALLER_A, k], stage[CALLER_B, k]
             terms[p, FORCE] = stage[FORCE_X, k]
             terms[p, FORCE + 1] = stage[FORCE_Y, k]
             terms[p, FORCE + 2] = stage[FORCE_Z, k]
@@ -314,7 +313,6 @@ def wall_forces(positions, velocities, omegas, radii, masses, active, walls, wal
         nx, ny, nz = -walls.normal[w, 0], -walls.normal[w, 1], -walls.normal[w, 2]
         stage = np.empty((N_STAGE, BLOCK))
         rows = np.empty(BLOCK, dtype=np.int64)
-        arms = np.empty(BLOCK)
         m = 0
         adhesive = True
         start = (b - w * n_blocks) * BLOCK
@@ -343,7 +341,7 @@ def wall_forces(positions, velocities, omegas, radii, masses, active, walls, wal
             vcx = velocities[i, 0] + (wy * nz - wz * ny)
             vcy = velocities[i, 1] + (wz * nx - wx * nz)
             vcz = velocities[i, 2] + (wx * ny - wy * nx)
-            arms[m] = li
+            stage[CALLER_A, m] = li
             adhesive = adhesive and p_c > 0.0
             m = stage_contact(stage, rows, m, row, overlap, nx, ny, nz, vcx, vcy, vcz, formed, radii[i], masses[i],
                               p_c, a0, mxt, wall_hf, wall_hi)
@@ -351,7 +349,7 @@ def wall_forces(positions, velocities, omegas, radii, masses, active, walls, wal
         for k in range(m):
             row = rows[k]
             tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
-            li = arms[k]
+            li = stage[CALLER_A, k]
             wall_terms[row, WALL_FORCE] = stage[FORCE_X, k]
             wall_terms[row, WALL_FORCE + 1] = stage[FORCE_Y, k]
             wall_terms[row, WALL_FORCE + 2] = stage[FORCE_Z, k]

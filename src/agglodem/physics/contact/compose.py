@@ -33,8 +33,8 @@ import numpy as np
 from numba import njit
 
 from ..._jit import INLINE, JIT
-from .history import (BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING,
-                               T_2STAR, T_STAR, U_X, U_Y, U_Z)
+from .history import (BONDED, BRANCH, BREAKS, FT_X, FT_Y, FT_Z, JKR_ROOT, LOAD, P_PREV, PEELED, SLIDING, T_2STAR,
+                      T_STAR, U_X, U_Y, U_Z)
 from .damping import normal_damping_force, tangential_damping_coefficient
 from .normal import (MAX_TENSION_OVERLAP_RATIO, critical_overlap, hertz_contact_radius, hertz_normal_force,
                      jkr_force_from_root, jkr_root_warm, jkr_stiffness, pull_off_force, zero_load_radius)
@@ -68,18 +68,15 @@ _PREPARED = 21
 # the linear spring (LAMMPS) keeps its normal dashpot coefficient eta_n [N s/m] where the
 # Thornton-Yin law keeps the peeling radicand, and its new history in the spring-force rows
 _ETA_N = _RADICAND
-N_STAGE = _PREPARED + 34
+# Two rows the caller keeps for itself (the pair loop: the torque arms of i and j).
+CALLER_A, CALLER_B = _PREPARED + 34, _PREPARED + 35
+N_STAGE = _PREPARED + 36
 #: Rows the callers read after `evaluate_block`: force on i [N] (FORCE_*), whole tangential
 #: force on i incl. damping [N] (TANGENTIAL_*), and the elastic normal force P [N].
 NORMAL_FORCE = _P
 # _STEP: the contact's tangential step is left to `contact_finish`, or was taken while peeling, or
 # after peeling (Mindlin-Deresiewicz with Eq. 8's sliding limit), or by the linear spring
 _STEP_SCALAR, _STEP_PEELING, _STEP_MINDLIN, _STEP_LINEAR = 0.0, 1.0, 2.0, 3.0
-
-
-def new_stage():
-    """Empty stage data and history rows for one block (allocated per block, per thread)."""
-    return np.empty((N_STAGE, BLOCK)), np.empty(BLOCK, dtype=np.int64)
 
 
 @njit(**JIT)
