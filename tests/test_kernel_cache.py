@@ -170,3 +170,11 @@ def test_no_cached_serial_kernel_reaches_a_prange_kernel():
                  if not isinstance(k._cache, NullCache) and not k.targetoptions.get("parallel")
                  and any(d.targetoptions.get("parallel") for d in _reached_dispatchers(k))]
     assert offenders == []
+
+
+def test_the_sweeps_do_not_import_plotting():
+    """Layering: the study runner gets a drawing function from its caller (the CLI)."""
+    package = Path(agglodem.__file__).resolve().parent
+    for module in (package / "sweeps").glob("*.py"):
+        names = {str(p.relative_to(package)) for p in _closure(module, package)}
+        assert not any(name.startswith("plotting/") for name in names), module.name

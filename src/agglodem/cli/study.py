@@ -42,8 +42,10 @@ def command(study_file, output, preset, workers, scheduler, dry_run, progress):
     previous = signal.signal(signal.SIGTERM, _interrupt) if threading.current_thread() is threading.main_thread() \
         else None
     try:
+        from ..plotting.run import plot_run
+
         report = run_study(study, output, workers=workers, scheduler=scheduler, progress=progress,
-                           echo=click.echo)
+                           echo=click.echo, draw_point=plot_run)
     except KeyboardInterrupt:
         click.echo(f"interrupted: finished points are kept; rerun the same command to continue in {output}",
                    err=True)

@@ -97,8 +97,10 @@ def _prepare_member(packed, spec: dict, surface_energy: float, path: str):
     return path, notes + [f"gamma = {surface_energy:g}: {w.message}" for w in caught]
 
 
-def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, figures: bool):
-    """One point: `impact(..., resume=True)` in its folder. Returns {"summary"} or {"error"}."""
+def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, draw_point):
+    """One point: `impact(..., resume=True)` in its folder, then `draw_point(run_dir)` if given.
+
+    Returns {"summary"} or {"error"}."""
     from ..setups.impact import impact
 
     path = agglomerate[0] if isinstance(agglomerate, tuple) else agglomerate
@@ -111,11 +113,9 @@ def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, figur
     except AgglodemError as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
     notes = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
-    if figures:
+    if draw_point is not None:
         try:
-            from ..plotting.run import plot_run
-
-            plot_run(run_dir)
+            draw_point(run_dir)
         except Exception as exc:  # a figure must not cost the point
             notes.append(f"figures failed: {exc}")
     return {"summary": result.summary, "note": "; ".join(notes) or None}
@@ -158,14 +158,17 @@ def _client(workers=None, scheduler=None, retries=3):
 
 
 def run_study(study: Study, output, *, workers=None, scheduler=None, client=None, progress=True,
-              echo=print) -> StudyReport:
+              echo=print, draw_point=None) -> StudyReport:
     """Run every unfinished point of `study` in folder `output`; write the results table.
 
     workers: LocalCluster processes (default: one per core); scheduler: address or scheduler
     file of a running Dask scheduler (its workers must see `output` at the same path);
     client: an existing `distributed.Client` (then neither is used). Progress: a tqdm bar over
-    points. echo: where notes go. Returns a `StudyReport`; the table is also written as
-    OUTPUT/results.csv and OUTPUT/results.parquet, the master curve as master_curve.json.
+    points. echo: where notes go. draw_point: a function of a point's folder that draws its
+    figures, run after each point where `[execution] run_figures` is true (the CLI passes
+    `agglodem.plotting.run.plot_run`; the sweeps do not import plotting). Returns a
+    `StudyReport`; the table is also written as OUTPUT/results.csv and OUTPUT/results.parquet,
+    the master curve as master_curve.json.
     """
     if workers is not None and scheduler is not None:
         raise InputError("give --workers (a local cluster) or --scheduler (an existing one), not both")
@@ -203,8 +206,11 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
                 build.append(g)
         try:
             if todo:
+                if study.execution.run_figures and draw_point is None:
+                    echo("[execution] run_figures: no drawing function given (draw_point), point figures skipped")
                 _execute(study, out, todo, have, build, report, workers=workers, scheduler=scheduler,
-                         client=client, progress=progress, echo=echo)
+                         client=client, progress=progress, echo=echo,
+                         draw_point=draw_point if study.execution.run_figures else None)
         finally:
             report.table = write_results(study, out)
             try:
@@ -216,7 +222,7 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
     return report
 
 
-def _execute(study, out, todo, have, build, report, *, workers, scheduler, client, progress, echo):
+def _execute(study, out, todo, have, build, report, *, workers, scheduler, client, progress, echo, draw_point):
     from distributed import as_completed
 
     own, made = None, client is None
@@ -254,7 +260,7 @@ def _execute(study, out, todo, have, build, report, *, workers, scheduler, clien
                 prep_futures.append(fut)
         for p in todo:
             fut = client.submit(_run_point, agglomerates[p.surface_energy], str(point_dir(out, p)), p.velocity,
-                                study.impact_settings(p), study.execution.run_figures,
+                                study.impact_settings(p), draw_point,
                                 key=f"agglodem-point-{p.name}-{tag}", retries=retries, pure=False)
             futures[fut] = p
         bar = None
