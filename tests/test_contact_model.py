@@ -1,7 +1,5 @@
 """The contact model's slots: named sets, refused combinations, and walls as data."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 

@@ -16,7 +16,7 @@ from .errors import InputError, NumericalInstabilityError
 from .neighbours.verlet import particle_pair_index
 from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces,
                                 max_normal_stiffness, rebuild, uniform_constants)
-from .physics.contact.model import ContactModel, ContactOptions, as_model
+from .physics.contact.model import as_model
 from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time
 from .physics.walls import PlaneWall, wall_table
 from .physics.contact.history import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
