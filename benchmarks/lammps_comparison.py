@@ -31,7 +31,8 @@ Each code runs on one thread / one MPI rank, one run after the other. Finished r
 under --output (keyed by everything that defines them; a run asked for fewer steps reuses a
 longer one), and an interrupted agglodem run resumes from its last snapshot (bit for bit:
 `Simulation.checkpoint_state`). Writes ``measures.csv`` (one row per code and snapshot),
-``comparison.csv`` (both codes side by side, with differences) and ``runs.json`` (run times)
+``comparison.csv`` (each agglodem run beside LAMMPS: ``<quantity>_lammps``, ``<quantity>_code``
+and ``<quantity>_difference``, code minus LAMMPS) and ``runs.json`` (run times)
 under --output, and ``lammps_comparison_<case>.png`` under --figures.
 """
 
@@ -93,10 +94,12 @@ CASES = {
 
 #: Fixed plot limits, the same for every case.
 PLOT_LIMITS = {
-    "broken_percent": (0.0, 60.0),
+    "broken_percent": (0.0, 100.0),
     "largest_percent": (0.0, 105.0),
     "coordination": (0.0, 5.0),
     "vz_over_V": (-1.1, 0.6),
+    "broken_difference": (-150.0, 150.0),
+    "vz_difference_percent": (-1.0, 1.0),
 }
 
 
@@ -656,7 +659,7 @@ def write_csvs(output: Path, tables: dict):
                 out = {"case": case_name, "code": code, "step": row["step"], "time_us": row["time_us"]}
                 for q in QUANTITIES:
                     out[f"{q}_lammps"] = ref[q]
-                    out[f"{q}_{code}"] = row[q]
+                    out[f"{q}_code"] = row[q]
                     out[f"{q}_difference"] = row[q] - ref[q]
                 out["bond_break_events"] = row["bond_break_events"]
                 out["initial_bonds_unbonded"] = row["initial_bonds_unbonded"]
@@ -680,7 +683,7 @@ def plot_case(case: Case, table: dict, n_initial: int, path: Path):
 
     styles = {"lammps": dict(color="black", lw=2.0, label="LAMMPS 29Sep2021"),
               "agglodem": dict(color="tab:red", lw=1.5, ls="--", marker="o", ms=3, label="agglodem (lammps-jkr)")}
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    fig, axes = plt.subplots(3, 2, figsize=(10, 10), sharex=True)
     panels = [
         ("broken_percent", "broken initial contacts [% of initial]"),
         ("largest_percent", "largest fragment [% of primaries]"),
@@ -704,8 +707,30 @@ def plot_case(case: Case, table: dict, n_initial: int, path: Path):
         ax.set_xlim(0.0, case.duration * 1e6)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
+    # differences: agglodem - LAMMPS beside a perturbed agglodem - agglodem (the rounding yardstick)
+    differences = [("broken_contacts", 1.0, "broken_difference", "Δ broken initial contacts [contacts]"),
+                   ("vz_over_V", 100.0, "vz_difference_percent", "Δ $v_z/V$ of the largest fragment [% of V]")]
+    for ax, (q, scale, limits, ylabel) in zip(axes[2], differences):
+        pairs = [("agglodem", "lammps", dict(color="tab:red", lw=1.5, ls="--", marker="o", ms=3,
+                                             label="agglodem − LAMMPS"))]
+        pairs += [(code, "agglodem", dict(color="tab:blue", lw=1.0, ls=":", marker="s", ms=2,
+                                          label="perturbed agglodem − agglodem" if code.endswith("-1") else None))
+                  for code in table if code.startswith("agglodem-perturbed")]
+        for code, reference, style in pairs:
+            if code not in table or reference not in table:
+                continue
+            ref = {row["step"]: row for row in table[reference]}
+            rows = [row for row in table[code] if row["step"] in ref]
+            ax.plot([row["time_us"] for row in rows], [scale * (row[q] - ref[row["step"]][q]) for row in rows],
+                    **style)
+        ax.axhline(0.0, color="black", lw=0.5)
+        ax.set_ylim(*PLOT_LIMITS[limits])
+        ax.set_xlim(0.0, case.duration * 1e6)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8, loc="upper left")
-    for ax in axes[1]:
+    axes[2, 0].legend(fontsize=8, loc="lower left")
+    for ax in axes[2]:
         ax.set_xlabel("time [µs]")
     fig.suptitle(f"5000-primary agglomerate on a wall, γ = {case.surface_energy:g} J/m², "
                  f"V = {case.velocity:g} m/s, dt = {case.dt * 1e9:g} ns: LAMMPS and agglodem, same model")
