@@ -1,6 +1,7 @@
 """Impact runs on small agglomerates: physics sanity, bookkeeping, outputs, resume."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -9,7 +10,15 @@ import pytest
 
 import agglodem
 from agglodem.errors import InputError
-from agglodem.setups.impact import ImpactRun, ImpactSettings, contact_time_after_release, place_for_impact
+from agglodem.setups.impact import (
+    ImpactRun,
+    ImpactSettings,
+    agglomerate_diameter,
+    contact_time_after_release,
+    default_max_time,
+    place_for_impact,
+)
+from golden_cases import agglomerate_path
 
 N_SMALL = 200
 
@@ -96,13 +105,16 @@ def test_run_folder_holds_every_output(family, tmp_path):
     for key in ("regime", "velocity_m_s", "surface_energy_j_m2", "n_particles", "broken_off_fraction",
                 "primary_fraction", "largest_fragment_size", "n_fragments", "damage_ratio", "delta",
                 "coefficient_of_restitution", "coordination_number_initial", "coordination_number_final",
-                "simulated_time_s", "steps", "wall_time_s", "agglodem_version"):
+                "simulated_time_s", "steps", "wall_time_s", "agglodem_version", "settled", "stop_reason",
+                "partition_last_changed_s", "max_time_s", "settle_window_s"):
         assert key in summary
     assert summary == json.loads(json.dumps(result.summary))
     assert (out / "config.json").exists() and (out / "fragments.csv").exists()
     assert (out / "timeseries.h5").exists()
     assert (out / "snapshots" / "particles.pvd").exists()
     assert not (out / "checkpoint.h5").exists()  # removed once finished
+    assert (out / "end_state.h5").exists()  # kept: a later end continues from it
+    assert summary["stop_reason"] == "end time reached"
     loaded = agglodem.load_result(out)
     assert loaded.summary == summary
 
@@ -174,3 +186,85 @@ def test_resume_of_a_finished_run_with_other_settings_is_refused(family, tmp_pat
     assert again.summary["velocity_m_s"] == 0.2
     with pytest.raises(InputError, match="other settings"):
         agglodem.impact(family[0][1.0], 3.0, output=out, end_time=2e-6, resume=True)
+
+
+# --- steady state (SPEC 8): the golden 60-primary agglomerates ---------------------------------
+
+SKIP = {"wall_time_s", "particle_steps_per_s"}
+
+
+def _assert_same_run(a, b):
+    for key in a.timeseries:
+        assert np.array_equal(a.timeseries[key], b.timeseries[key]), key
+    assert a.fragments.equals(b.fragments)
+    assert {k: v for k, v in a.summary.items() if k not in SKIP} == {
+        k: v for k, v in b.summary.items() if k not in SKIP}
+
+
+def test_the_default_cap_is_four_crossing_times_between_one_and_ten_milliseconds():
+    agg = agglodem.load_agglomerate(agglomerate_path(0.02))
+    d = agglomerate_diameter(agg.positions, agg.radii)
+    assert 20e-6 < d < 40e-6  # 60 primaries of 5 um
+    assert default_max_time(d, 5.0) == 1e-3
+    assert default_max_time(d, 0.02) == pytest.approx(4 * d / 0.02, rel=1e-15)
+    assert default_max_time(d, 0.002) == 10e-3
+
+
+@pytest.fixture(scope="module")
+def settled_slow(tmp_path_factory):
+    """The gamma = 0.02 golden agglomerate dropped at 0.002 m/s, run to steady state."""
+    out = tmp_path_factory.mktemp("steady") / "run"
+    return out, agglodem.impact(agglomerate_path(0.02), 0.002, output=out)
+
+
+def test_an_impact_at_two_millimetres_per_second_settles_by_rule_not_by_the_cap(settled_slow):
+    s = settled_slow[1].summary
+    assert s["settled"] is True
+    assert s["stop_reason"].startswith(f"settled: {s['regime']}: ")
+    assert s["time_after_contact_s"] < s["max_time_s"] == 10e-3
+    # held for the settling window: nothing changed in the last settle_window_s
+    assert s["simulated_time_s"] - s["partition_last_changed_s"] >= s["settle_window_s"]
+
+
+def test_a_settled_run_continued_to_twice_its_stop_time_keeps_its_outcome_bit_for_bit(settled_slow, tmp_path):
+    out, first = settled_slow
+    end = 2 * first.summary["simulated_time_s"]
+    folder = tmp_path / "continued"
+    shutil.copytree(out, folder)
+    continued = agglodem.impact(agglomerate_path(0.02), 0.002, end_time=end, output=folder, resume=True)
+    for key in ("regime", "n_fragments", "largest_fragment_size", "broken_off_fraction"):
+        assert continued.summary[key] == first.summary[key], key
+    assert continued.summary["simulated_time_s"] == pytest.approx(end, rel=1e-12)
+    assert continued.summary["stop_reason"] == "end time reached" and continued.summary["settled"] is True
+    # the same as a run made that long from the start
+    agglodem.impact(agglomerate_path(0.02), 0.002, end_time=end, output=tmp_path / "at_once")
+    _assert_same_run(agglodem.load_result(folder), agglodem.load_result(tmp_path / "at_once"))
+    # and the finished run, resumed with its own settings, is returned as it is
+    again = agglodem.impact(agglomerate_path(0.02), 0.002, output=out, resume=True)
+    assert again.summary == json.loads(json.dumps(first.summary))
+
+
+def test_a_run_that_reaches_its_cap_is_not_settled_and_a_larger_cap_continues_it(tmp_path):
+    path = agglomerate_path(0.02)
+    first = agglodem.impact(path, 1.0, rotation_seed=1, max_time=4e-6, output=tmp_path / "cap")
+    assert first.summary["settled"] is False
+    assert first.summary["stop_reason"].startswith("cap reached: max_time 4e-06 s after the first contact; "
+                                                   "not settled: ")
+    # agglodem impact ... --resume --max-time: on from the end state, as if made with that cap
+    cli = _impact_cli(path, "--velocity", "1", "--rotation-seed", "1", "--max-time", "9e-6", "--resume",
+                      "--no-figures", "--output", tmp_path / "cap")
+    assert cli.returncode == 0, cli.stderr
+    ref = agglodem.impact(path, 1.0, rotation_seed=1, max_time=9e-6, output=tmp_path / "ref")
+    assert ref.summary["settled"] is False
+    _assert_same_run(agglodem.load_result(tmp_path / "cap"), agglodem.load_result(tmp_path / "ref"))
+
+
+def test_a_refused_resume_names_the_setting_that_differs(tmp_path):
+    path, out = agglomerate_path(0.02), tmp_path / "run"
+    agglodem.impact(path, 0.2, output=out, end_time=2e-6)
+    with pytest.raises(InputError, match=r"impact\.gap: 1e-07 in the folder, 2e-07 now"):
+        agglodem.impact(path, 0.2, output=out, end_time=2e-6, gap=2e-7, resume=True)
+    with pytest.raises(InputError, match=r"impact\.velocity: 0\.2 in the folder, 0\.3 now"):
+        agglodem.impact(path, 0.3, output=out, end_time=2e-6, resume=True)
+    with pytest.raises(InputError, match="these settings end it earlier.*a shorter run needs --overwrite"):
+        agglodem.impact(path, 0.2, output=out, end_time=1.5e-6, resume=True)

@@ -95,6 +95,17 @@ def test_default_preset_is_the_spec_grid_of_5000_primaries_with_fig2_and_fig5_re
     names = {p.name for p in study.points()}
     assert {"g0.02_v1_r3", "g0.02_v5_r3", "g1_v0.2_r3"} <= names  # four impact locations (Figs 2, 5)
     assert len(names) == 70 + 3 * 3 + 5 * 3
+    # every point runs to steady state with the default cap (SPEC 8)
+    settings = study.impact_settings(study.points()[0])
+    assert settings["end_time"] is None and settings["max_time"] is None and settings["early_stop"] is True
+
+
+def test_a_study_file_of_before_steady_state_still_loads_with_a_fixed_end(tmp_path):
+    old_run = "\n[run]\ntime_after_contact_s = 200e-6\nearly_stop = true\nsettle_time_s = 50e-6\nenergy_fraction = 1e-3\n"
+    study = load_study(write(tmp_path / "s.toml", TINY.split("[run]")[0] + old_run))
+    settings = study.impact_settings(study.points()[0])
+    assert settings["settle_time"] == 50e-6 and settings["energy_fraction"] == 1e-3
+    assert settings["end_time"] > 200e-6
 
 
 def test_quick_preset_is_a_three_by_three_map_of_a_few_hundred_primaries():

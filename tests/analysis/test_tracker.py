@@ -151,7 +151,7 @@ def test_break_up_in_flight_restarts_the_settling_clock_and_gives_fragmentation(
         assert tracker.decided()[0] is False
     fly(tracker, k_lift, 1.0, 0.5, k_break + 11, detached=[CORNER], corner_lift=1e-7)
     decided, reason = tracker.decided()
-    assert decided and "largest fragment" in reason
+    assert decided and "every body in the domain (2) leaves it" in reason
     assert tracker.regime() is Regime.FRAGMENTATION
     assert tracker.result()["cor"] == pytest.approx(0.5, rel=1e-15, abs=0.0)  # measured while intact
 
@@ -208,7 +208,7 @@ def test_every_fragment_escaping_through_the_top_decides_the_regime():
     for k in range(2, 14):  # all primaries fly up at 1 m/s: apex 51 mm
         tracker.update(k * DT, **state(1e-9 + (k - 2) * DT, 1.0, detached=everything))
     decided, reason = tracker.decided()
-    assert decided and "every fragment" in reason
+    assert decided and "every body in the domain (8) leaves it" in reason
     # eight lone primaries: f_b = 1 - 1/8 = 0.875 <= 0.9, so not shattering
     assert tracker.result()["broken_off_fraction"] == pytest.approx(7 / 8, rel=1e-15, abs=0.0)
     assert tracker.regime() is Regime.FRAGMENTATION
@@ -266,3 +266,62 @@ def test_sample_times_must_increase():
     tracker.update(1e-6, **state(1e-5, -1.0))
     with pytest.raises(InputError, match="increase"):
         tracker.update(1e-6, **state(1e-5, -1.0))
+
+
+@pytest.mark.parametrize("energy_per_kg, settles", [(1e-8, True), (5e-8, False)])
+def test_at_low_speed_gravity_sets_the_settling_floor(energy_per_kg, settles):
+    # V = 0.002 m/s: 1e-3 of V^2/2 is 2e-9 J/kg, 1e-3 of g R is 2.45e-8 J/kg; a cluster on the
+    # wall jiggling with 1e-8 J/kg is at rest by the gravity floor, with 5e-8 J/kg it is not
+    speed = 0.002
+    tracker = ImpactTracker(speed, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -speed))
+    vz = np.sqrt(2 * energy_per_kg)
+    for k in range(1, 14):
+        tracker.update(k * DT, **state(-1e-9, vz * (-1) ** k))
+    decided, reason = tracker.decided()
+    assert decided is settles
+    if settles:
+        assert reason.startswith("vibration: the bodies on the wall are at rest")
+    else:
+        assert "times the floor" in reason
+
+
+def test_a_primary_flying_out_through_a_side_counts_as_leaving():
+    # V = 5 m/s: the corner flies off sideways at 3 m/s with a low apex (0.15 mm); with the
+    # domain's half width it leaves before it lands, so the cluster at rest decides
+    speed = 5.0
+    kwargs = dict(detached=[CORNER], corner_lift=20e-6, corner_vz=0.05)
+    for half_width, settles in ((0.5e-3, True), (None, False)):
+        tracker = ImpactTracker(speed, settle_time_s=SETTLE, domain_half_width_m=half_width)
+        tracker.update(0.0, **state(1e-7, -speed))
+        for k in range(1, 14):
+            st = state(-1e-9, 0.0, **kwargs)
+            st["velocities"][CORNER, 0] = 3.0
+            tracker.update(k * DT, **st)
+        decided, reason = tracker.decided()
+        assert decided is settles, reason
+        if settles:
+            assert "1 bodies leave the domain in flight and 1 stay, at rest" in reason
+
+
+def test_the_partition_last_changed_at_the_break():
+    tracker = ImpactTracker(1.0, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -1.0))
+    tracker.update(DT, **state(-1e-9, 0.0))
+    tracker.update(2 * DT, **state(-1e-9, 0.0, detached=[CORNER]))
+    tracker.update(3 * DT, **state(-1e-9, 0.0, detached=[CORNER]))
+    assert tracker.partition_last_changed_s == 2 * DT
+
+
+def test_a_cluster_at_rest_on_one_contact_is_not_settled_until_it_stands_on_its_contacts():
+    tracker = ImpactTracker(0.002, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -0.002))
+    for k in range(1, 14):  # balanced on particle 0 alone, at rest: it may still tip over
+        balanced = state(1e-9, 0.0)
+        balanced["wall_contact"] = np.arange(8) == 0
+        tracker.update(k * DT, **balanced)
+    decided, reason = tracker.decided()
+    assert not decided and "not supported" in reason
+    for k in range(14, 26):  # its four bottom particles on the wall
+        tracker.update(k * DT, **state(-1e-9, 0.0))
+    assert tracker.decided()[0]

@@ -1,4 +1,4 @@
-"""Impact bookkeeping from sampled states: COR, first flight, wall impacts, early stop (SPEC 8-10).
+"""Impact bookkeeping from sampled states: COR, first flight, wall impacts, steady state (SPEC 8-10).
 
 The run loop calls `ImpactTracker.update` every sample interval with the current
 state; the tracker never integrates. Sampling is discrete, so every event is seen at
@@ -13,39 +13,56 @@ the first sample after it happens:
   a flight invariant and not affected. A contact shorter than the sample interval can
   be missed altogether.
 
-Early stop (SPEC 8): `decided` says whether the regime of SPEC 10 can no longer change.
-No rule can be proved from sampled kinematics alone, because the tracker cannot see the
-elastic energy stored in the bonds; the rules are therefore conservative, and rules
-2-5 need the fragment partition to have stayed unchanged for `settle_time_s`:
+Steady state (SPEC 8): `decided` says whether the outcome is settled, i.e. whether the
+regime of SPEC 10 and the fragment partition can no longer change. No rule can be proved
+from sampled kinematics alone, because the tracker cannot see the elastic energy stored
+in the bonds; the rules are therefore conservative, and each needs its state to have
+held at every sample, with the fragment partition unchanged, for the settling window
+`settle_time_s` (W, below):
 
 1. Every particle has left the domain: nothing can change. Or the intact agglomerate
    has started to leave it (a particle left while it was intact at this or the previous
    sample): rebound by SPEC 10, and particles outside no longer interact. Bonds cut
    across the domain boundary as it leaves do not count as breakage: the regime and
-   `result` use f_b = 0 from then on. Neither case needs settling.
-2. Rebound: the agglomerate is intact, in its first flight with apex >= H, and has been
-   in flight for `settle_time_s`. It will reach H unless internal vibration breaks a
-   bond in flight, which the settling time guards against.
-3. Fragmentation: 0 < f_b < 0.5 and the largest fragment has been in flight for
-   `settle_time_s`, moving up with apex >= H. It leaves through the top, so N_largest and
-   f_b are fixed; since it holds more than half of the particles, no merging of the
-   others can overtake it.
-4. Every fragment still in the domain has been in flight for `settle_time_s`, moving up
-   with apex >= H (f_b > 0): none returns to the wall, so f_b and the largest fragment
-   are fixed up to collisions between diverging fragments in flight.
-5. Settled: the largest fragment touches the wall and, at every sample for
-   `settle_time_s`, the kinetic energy (translation, plus rotation when angular
-   velocities are given) plus the potential energy m g (z_i - R_i) of particles in
-   fragments in flight was at most `energy_fraction` of the impact energy M V^2/2 and
-   at most M_largest g pancake_apex_m. The second bound means that, but for the elastic
-   energy the tracker cannot see, the largest fragment cannot rise one diameter off the
-   wall. Requiring both over a time excludes the instant of maximum compression, where
-   the kinetic energy passes through a minimum while the energy sits in the bonds.
-   Slowly drifting fragments may still merge or a weak bond break, which the settling
-   time makes unlikely.
+   `result` use f_b = 0 from then on. Neither case needs the window.
+2. Each body (fragment with a particle in the domain) is either *leaving* or *staying*.
+   A leaving body touches no wall and its ballistic path leaves the domain before it
+   comes back to the wall: moving up with apex >= H (SPEC 10), or, with
+   `domain_half_width_m`, crossing a side first. Every other body stays.
+3. The staying bodies are at rest: their kinetic energy (translation, plus rotation when
+   angular velocities are given) plus the potential energy M g z_low of the staying
+   bodies in flight (what landing releases) is at most sum_i f max(m_i V^2/2, m_i g R_i)
+   over their particles, f = `energy_fraction` (3a); and the largest fragment, if it stays,
+   has too little energy of its centre of mass to rise above `pancake_apex_m`:
+   v_com^2/2 + g z_low <= g pancake_apex_m, and, on the wall (more than two particles),
+   its centre of mass lies above the polygon of its wall contacts, so that it cannot tip
+   over (a slow motion, time scale sqrt(D/g) ~ ms, that would pass any window of wall
+   periods while it balances).
+   The floor is per particle and has two scales: the impact's m V^2/2, and gravity's
+   m g R, which is the larger below V = sqrt(2 g R) (7 mm/s for R = 2.5 um; at
+   0.002 m/s m g R is 12 times m V^2/2, so a floor relative to M V^2/2 alone would ask
+   the agglomerate to come to rest below the energy its own weight keeps moving).
+   f = 1e-3 is an r.m.s. speed of 3 % of V above 7 mm/s and of 0.22 mm/s (2.5 nm of
+   lift per primary) below. No staying body (every body leaving) satisfies 3 trivially:
+   that is the escape rule, and the rule for the intact rebound (apex >= H in its first
+   flight) and for fragments all flying off through the top.
+   Or (3b, with `bond_energy_j`): a single body stays, and its energy (as above, plus the
+   M g (z_com - z_low) a fall or a tipping over of its centre of mass could release) is
+   below the work W_b to break one bond, and, if it is the largest fragment, it cannot
+   rise above `pancake_apex_m`. Then no bond can break and there is nothing to merge
+   with: the partition and the regime are fixed though the body still moves (an
+   agglomerate rocking on a non-adhesive wall at 0.002 m/s keeps 1e-17 J for more than
+   10 ms, 1/1000 of a bond at gamma = 0.02 J/m^2). At low gamma W_b is tiny and 3a decides.
+4. Rules 2-3 hold at every sample for W and the partition has not changed for W. The
+   window spans several oscillations of the agglomerate on the wall (the impact run
+   sets it from the agglomerate, `ImpactRun.settle_window`), and excludes the instant of
+   maximum compression, where the kinetic energy passes through a minimum while the
+   energy sits in the bonds.
 
-Fragments that would leave through the sides, and intact agglomerates in later flights,
-are not used for early stopping: those runs go to their end time.
+A staying body in flight (a fragment thrown up that will fall back) counts with its
+potential energy, so at low V it blocks settling until it has landed; slowly drifting
+fragments may still merge or a weak bond break after the window, which the window makes
+unlikely. `decided` says which condition is failing (a run that reaches its cap reports it).
 """
 
 import numpy as np
@@ -59,11 +76,12 @@ from agglodem.errors import InputError
 class ImpactTracker:
     """Follows one impact through sampled states (SPEC 8-10).
 
-    impact_speed: V [m/s]; domain_height_m: H [m]; gravity: g [m/s^2];
-    pancake_apex_m: one primary diameter [m]; shatter_fraction: the 0.9 of SPEC 10;
-    energy_fraction: settled-energy threshold as a fraction of M V^2/2 (rule 5);
-    settle_time_s: how long [s] a state must persist before it decides the regime.
-    See the module docstring for the early-stop rules.
+    impact_speed: V [m/s]; domain_height_m: H [m]; domain_half_width_m: half width [m] of
+    the domain around x = y = 0 (None: bodies leaving through a side are not foreseen);
+    gravity: g [m/s^2]; pancake_apex_m: one primary diameter [m]; shatter_fraction: the 0.9
+    of SPEC 10; energy_fraction: f of the settling floor f max(m V^2/2, m g R) per particle;
+    settle_time_s: the settling window W [s]; bond_energy_j: the work W_b [J] to break one
+    bond (None: rule 3b off). See the module docstring for the rules.
     """
 
     def __init__(
@@ -71,11 +89,13 @@ class ImpactTracker:
         impact_speed,
         *,
         domain_height_m=1e-3,
+        domain_half_width_m=None,
         gravity=GRAVITY,
         pancake_apex_m=5e-6,
         shatter_fraction=0.9,
         energy_fraction=1e-3,
         settle_time_s=50e-6,
+        bond_energy_j=None,
     ):
         for name, value in (
             ("impact_speed", impact_speed),
@@ -86,15 +106,19 @@ class ImpactTracker:
         ):
             if not value > 0:
                 raise InputError(f"{name} must be > 0, got {value}")
+        if domain_half_width_m is not None and not domain_half_width_m > 0:
+            raise InputError(f"domain_half_width_m must be > 0, got {domain_half_width_m}")
         if not settle_time_s >= 0:
             raise InputError(f"settle_time_s must be >= 0 s, got {settle_time_s}")
         self.impact_speed = impact_speed
         self.domain_height_m = domain_height_m
+        self.domain_half_width_m = domain_half_width_m
         self.gravity = gravity
         self.pancake_apex_m = pancake_apex_m
         self.shatter_fraction = shatter_fraction
         self.energy_fraction = energy_fraction
         self.settle_time_s = settle_time_s
+        self.bond_energy_j = bond_energy_j
         self._time = None
         self._labels = None
         self._partition_since = None
@@ -102,14 +126,13 @@ class ImpactTracker:
         self._lift_off_time = None
         self._cor = None
         self._first_flight_apex = None
+        self._first_flight_end_time = None
         self._in_first_flight = False
         self._n_wall_impacts = 0
         self._largest_was_touching = False
         self._left_domain = False
         self._was_intact = False
-        self._any_touch_time = None
-        self._largest_touch_time = None
-        self._low_energy_since = None
+        self._rest_since = None
         self._sample = None
 
     def update(
@@ -144,11 +167,20 @@ class ImpactTracker:
         self._time = time_s
         self._track_partition(labels)
         self._track_contacts(props, touching, active)
-        self._track_energy(props, labels, positions, velocities, angular_velocities, radii, masses, active)
         self._sample = _summarise(props, labels, active, self.domain_height_m)
+        self._sample.update(self._rest_state(props, labels, positions, velocities, angular_velocities, radii,
+                                             masses, active, touching))
+        if self._first_contact_time is not None and self._sample["at_rest"]:
+            if self._rest_since is None:
+                self._rest_since = self._time
+        else:
+            self._rest_since = None
 
     def decided(self):
-        """(decided, reason): whether the regime can no longer change, by the rules of the module doc."""
+        """(decided, reason): whether the outcome is settled, by the rules of the module doc.
+
+        The reason starts with the regime when decided; otherwise it says what is missing.
+        """
         s = self._sample
         if s is None:
             return False, "no sample yet"
@@ -158,22 +190,21 @@ class ImpactTracker:
             return True, f"{self.regime()}: the intact agglomerate is leaving the domain"
         if self._first_contact_time is None:
             return False, "the agglomerate has not touched the wall yet"
+        if not s["at_rest"]:
+            return False, s["why_not"]
+        window = self.settle_time_s
         unchanged = self._time - self._partition_since
-        if unchanged < self.settle_time_s:
-            return False, f"the fragments changed {unchanged:.3g} s ago, within settle_time_s"
-        f_b = s["broken_off_fraction"]
-        largest_settled = self._settled_since(self._largest_touch_time)
-        if f_b == 0 and self._in_first_flight and self._first_flight_apex >= self.domain_height_m:
-            if largest_settled:
-                apex = self._first_flight_apex
-                return True, f"{self.regime()}: intact first flight, apex {apex:.4g} m >= H"
-        if 0 < f_b < 0.5 and s["largest_escapes"] and largest_settled:
-            return True, f"{self.regime()}: the largest fragment (f_b = {f_b:.4g}) leaves through the top"
-        if f_b > 0 and s["all_escape"] and self._settled_since(self._any_touch_time):
-            return True, f"{self.regime()}: every fragment leaves through the top"
-        if self._settled_since(self._low_energy_since):
-            return True, f"{self.regime()}: energy below {self.energy_fraction:g} of impact, largest on wall"
-        return False, "the regime may still change"
+        if unchanged < window:
+            return False, f"the fragments changed {unchanged:.3g} s ago, within the settling window {window:.3g} s"
+        held = self._time - self._rest_since
+        if held < window:
+            return False, f"{s['what']} for {held:.3g} s of the settling window {window:.3g} s"
+        return True, f"{self.regime()}: {s['what']}, fragments unchanged for {unchanged:.3g} s"
+
+    @property
+    def partition_last_changed_s(self):
+        """Time [s] of the sample at which the fragment partition last changed (None before a sample)."""
+        return self._partition_since
 
     def regime(self):
         """Regime of SPEC 10 for the latest sample taken as the end state."""
@@ -216,10 +247,6 @@ class ImpactTracker:
         """f_b of the latest sample; 0 once the intact agglomerate has left the domain (rule 1)."""
         return 0.0 if self._left_domain else self._sample["broken_off_fraction"]
 
-    def _settled_since(self, start_time):
-        """True when `start_time` [s] is set and at least settle_time_s before the latest sample."""
-        return start_time is not None and self._time - start_time >= self.settle_time_s
-
     def _track_partition(self, labels):
         """Restart the settling clock whenever the fragment partition changes."""
         if self._labels is None or not np.array_equal(labels, self._labels):
@@ -243,46 +270,119 @@ class ImpactTracker:
                 self._first_flight_apex = float(props.apex[0])
                 self._in_first_flight = True
         if largest_touching:
+            if self._in_first_flight:
+                self._first_flight_end_time = self._time
             self._in_first_flight = False
-            self._largest_touch_time = self._time
-        if any_touching:
-            self._any_touch_time = self._time
         if not active.all() and (intact or self._was_intact):
             self._left_domain = True
         self._was_intact = intact
 
-    def _track_energy(self, props, labels, positions, velocities, angular_velocities, radii, masses, active):
-        """Start or reset the clock of rule 5 (largest on the wall, energy below threshold)."""
-        if self._first_contact_time is None or not props.touches_wall[0]:
-            self._low_energy_since = None
-            return
+    def _leaving(self, props):
+        """(F,) bool: in flight on a ballistic path that leaves the domain before it meets the wall again."""
+        up = ~props.touches_wall & (props.velocity[:, 2] > 0) & (props.apex >= self.domain_height_m)
+        if self.domain_half_width_m is None:
+            return up
+        vz = props.velocity[:, 2]
+        z_low = np.maximum(props.z_low, 0.0)
+        landing = (vz + np.sqrt(vz * vz + 2.0 * self.gravity * z_low)) / self.gravity
+        x = props.centre[:, :2] + props.velocity[:, :2] * landing[:, None]
+        side = ~props.touches_wall & (np.abs(x).max(axis=1) > self.domain_half_width_m)
+        return up | side
+
+    def _rest_state(self, props, labels, positions, velocities, angular_velocities, radii, masses, active,
+                    touching):
+        """Rules 2 and 3 of the module doc for this sample: at_rest, what holds, why not."""
+        in_domain = np.bincount(labels, weights=active, minlength=props.size.size) > 0
+        leaving = in_domain & self._leaving(props)
+        staying = in_domain & ~leaving
+        members = active & staying[labels]
         if angular_velocities is None:
             angular_velocities = np.zeros_like(np.asarray(velocities, dtype=np.float64))
-        translational, rotational = kinetic_energies(
-            velocities, angular_velocities, masses, radii, members=active
-        )
-        airborne = active & ~props.touches_wall[labels]
-        height = np.asarray(positions, dtype=np.float64)[:, 2] - np.asarray(radii, dtype=np.float64)
-        potential = self.gravity * float(np.dot(masses[airborne], np.maximum(height[airborne], 0.0)))
-        impact_energy = 0.5 * masses.sum() * self.impact_speed**2
-        lift_energy = props.mass[0] * self.gravity * self.pancake_apex_m
-        if translational + rotational + potential <= min(self.energy_fraction * impact_energy, lift_energy):
-            if self._low_energy_since is None:
-                self._low_energy_since = self._time
+        translational, rotational = (kinetic_energies(velocities, angular_velocities, masses, radii, members=members)
+                                     if members.any() else (0.0, 0.0))
+        radii = np.asarray(radii, dtype=np.float64)
+        # what a staying body in flight releases when it lands: M g z_low (its lowest surface)
+        airborne = staying & ~props.touches_wall
+        potential = self.gravity * float(np.dot(props.mass[airborne], np.maximum(props.z_low[airborne], 0.0)))
+        per_mass = np.maximum(0.5 * self.impact_speed**2, self.gravity * radii[members])
+        floor = self.energy_fraction * float(np.dot(masses[members], per_mass))
+        energy = translational + rotational + potential
+        n_leaving, n_staying = int(np.count_nonzero(leaving)), int(np.count_nonzero(staying))
+        if n_staying == 1 and self.bond_energy_j is not None:
+            # rule 3b: one body stays, with too little energy to break a bond or to rise
+            b = int(np.flatnonzero(staying)[0])
+            fall = self.gravity * props.mass[b] * max(props.centre[b, 2] - max(props.z_low[b], 0.0), 0.0)
+            lift = 0.5 * float(props.velocity[b] @ props.velocity[b]) / self.gravity + max(props.z_low[b], 0.0)
+            locked = energy + fall
+            if locked < self.bond_energy_j and (b != 0 or lift <= self.pancake_apex_m):
+                what = (f"the one body that stays cannot break a bond (its energy, a fall of its centre of mass "
+                        f"included, is {locked / self.bond_energy_j:.3g} of one bond's)")
+                if n_leaving:
+                    what = f"{n_leaving} bodies leave the domain in flight; {what}"
+                return {"at_rest": True, "why_not": "", "what": what,
+                        "energy_over_floor": energy / floor if floor > 0 else 0.0,
+                        "n_leaving": n_leaving, "n_staying": n_staying}
+        why_not = ""
+        if energy > floor:  # (floor > 0: a staying body has a particle in the domain)
+            why_not = (f"the energy of the bodies that stay, {energy:.3g} J, is {energy / floor:.3g} times the "
+                       f"floor {floor:.3g} J")
+        if staying[0]:
+            lift = 0.5 * float(props.velocity[0] @ props.velocity[0]) / self.gravity + max(props.z_low[0], 0.0)
+            if lift > self.pancake_apex_m:
+                why_not = why_not or (f"the largest fragment could still rise to {lift:.3g} m, above "
+                                      f"pancake_apex_m {self.pancake_apex_m:.3g} m")
+            elif props.touches_wall[0] and props.size[0] > 2:
+                feet = np.asarray(positions, dtype=np.float64)[(labels == 0) & touching, :2]
+                if not _above_support(props.centre[0, :2], feet):
+                    why_not = why_not or (f"the largest fragment is not supported: its centre of mass is not "
+                                          f"above the polygon of its {len(feet)} wall contacts (it may tip over)")
+        if n_staying == 0:
+            what = ("the intact agglomerate leaves the domain in flight" if props.size[0] == labels.size
+                    else f"every body in the domain ({n_leaving}) leaves it in flight")
+        elif n_leaving == 0:
+            what = f"the bodies on the wall are at rest (energy {energy / floor:.3g} of the floor)"
         else:
-            self._low_energy_since = None
+            what = (f"{n_leaving} bodies leave the domain in flight and {n_staying} stay, at rest "
+                    f"(energy {energy / floor:.3g} of the floor)")
+        return {"at_rest": not why_not, "why_not": why_not, "what": what,
+                "energy_over_floor": energy / floor if floor > 0 else 0.0,
+                "n_leaving": n_leaving, "n_staying": n_staying}
+
+
+def _above_support(point, feet):
+    """True when `point` (x, y) lies inside the convex hull of `feet` ((K, 2), K >= 3; on its edge counts).
+
+    A rigid body on a plane is at rest only with its centre of mass above the polygon of its
+    contacts; one balanced on one or two contacts tips over, slowly (time scale sqrt(D/g),
+    2-3 ms), which a settling window of wall periods would not see.
+    """
+    if len(feet) < 3:
+        return False
+    pts = sorted(map(tuple, np.asarray(feet, dtype=np.float64)))
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lower, upper = [], []
+    for q in pts:  # Andrew's monotone chain
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    for q in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    hull = lower[:-1] + upper[:-1]  # counter-clockwise
+    if len(hull) < 3:
+        return False  # collinear contacts: a line, not a polygon
+    x = (float(point[0]), float(point[1]))
+    return all(cross(hull[k], hull[(k + 1) % len(hull)], x) >= 0 for k in range(len(hull)))
 
 
 def _summarise(props, labels, active, domain_height_m):
-    """Scalars of one sample that the early-stop rules read."""
+    """Scalars of one sample that the rules and the regime read."""
     n_particles = labels.size
-    escapes = ~props.touches_wall & (props.velocity[:, 2] > 0) & (props.apex >= domain_height_m)
-    in_domain = np.bincount(labels, weights=active, minlength=props.size.size) > 0
     return {
         "n_active": int(np.count_nonzero(active)),
         "broken_off_fraction": 1.0 - props.size[0] / n_particles,
         "largest_touches_wall": bool(props.touches_wall[0]),
         "largest_apex": float(props.apex[0]),
-        "largest_escapes": bool(escapes[0]),
-        "all_escape": bool(np.all(escapes | ~in_domain)),
     }

@@ -15,11 +15,15 @@ from ._settings import given, setting_options
 @setting_options("material", "wall", "model")
 @click.option("--output", "-o", type=click.Path(file_okay=False), required=True, help="Run folder.")
 @click.option("--overwrite", is_flag=True, help="Replace a run already in the folder.")
-@click.option("--resume", is_flag=True, help="Continue the run in the folder from its checkpoint.")
+@click.option("--resume", is_flag=True, help="Continue the run in the folder from its checkpoint; a finished "
+              "run goes on from its end state given a later --end-time or a larger --max-time (docs/model.md).")
 @click.option("--figures/--no-figures", default=True, show_default=True, help="Draw the run's figures.")
 @report_errors
 def command(agglomerate, output, overwrite, resume, figures, **kwargs):
-    """Drop a prepared agglomerate on the wall and classify what happens (SPEC 8-10).
+    """Drop a prepared agglomerate on the wall and classify what happens once it has settled.
+
+    The run ends at steady state, or at the cap --max-time after the first contact, or at a
+    fixed --end-time (docs/model.md, "Impact runs"); summary.json says which ended it.
 
     The material, wall and contact-model flags change the agglomerate's for this run (its
     surface energy stays the one it was prepared with); docs/options.md lists every setting.

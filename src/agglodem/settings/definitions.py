@@ -17,8 +17,20 @@ MAX_SURFACE_ENERGY = 10.0
 #: Snapshot times after the first wall contact [s] (paper Figs 3, 4, 8, 9 span 0.2-2345 us).
 DEFAULT_SNAPSHOT_TIMES_S = (0.0, 0.25e-6, 0.5e-6, 1e-6, 2e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 200e-6)
 
-#: Default time simulated after the first wall contact [s].
+#: The former default end, 200 us after the first wall contact [s] (now an explicit choice).
 DEFAULT_TIME_AFTER_CONTACT_S = 200e-6
+
+#: The cap on the time after the first wall contact, max_time: max(MIN, DIAMETERS D/V), at
+#: most MAX [s] (SPEC 8; D the agglomerate diameter).
+DEFAULT_MAX_TIME_MIN_S = 1e-3
+DEFAULT_MAX_TIME_MAX_S = 10e-3
+DEFAULT_MAX_TIME_DIAMETERS = 4.0
+
+#: The settling window spans this many periods of the agglomerate bouncing on the wall
+#: under its own weight (`setups.impact.wall_vibration_period`), and at least
+#: SETTLE_MIN_SAMPLES sample intervals.
+SETTLE_PERIODS = 5.0
+SETTLE_MIN_SAMPLES = 10
 
 
 def _model_table(name):
@@ -137,19 +149,25 @@ SETTINGS = (
          required=True, toml=None, short="-V"),
     _run("rotation_seed", "", "seeded random rotation before impact; omitted: as prepared (a study derives it "
          "from [study] seed)", None, "[0, inf)", kind="int", optional=True, toml=None),
-    _run("end_time", "s", "simulated time from release; omitted: the approach plus 200 us after first contact",
-         None, "(0, inf)", optional=True, toml=None),
-    _run("time_after_contact", "s", "a study's runs end this long after the first wall contact",
-         DEFAULT_TIME_AFTER_CONTACT_S, "(0, inf)", owner=None, flag=None),
+    _run("end_time", "s", "a fixed end: simulated time from release (the settling rules are then reported, not "
+         "obeyed); omitted: the run ends at steady state or at max_time (docs/model.md)", None, "(0, inf)",
+         optional=True, toml=None),
+    _run("time_after_contact", "s", "a study's fixed end, this long after the first wall contact; omitted: steady "
+         "state", None, "(0, inf)", owner=None, flag=None, optional=True),
+    _run("max_time", "s", "the cap: the longest time simulated after the first wall contact; omitted: max(1 ms, "
+         "4 D/V), at most 10 ms (D the agglomerate diameter)", None, "(0, inf)", optional=True),
     _run("dt", "s", "time step; omitted: paper Table 2 for V (scaled with the Rayleigh time for another material)", None,
          "(0, inf)", optional=True),
     _run("gap", "m", "lowest surface above the wall at release", 1e-7, "(0, inf)"),
     _run("sample_interval", "s", "interval of the time series", 5e-7, "(0, inf)"),
     _run("snapshot_times", "s", "snapshot times after the first contact (CLI: comma-separated)",
          DEFAULT_SNAPSHOT_TIMES_S, "[0, inf)", kind="floats"),
-    _run("early_stop", "", "end once the regime is decided", True, kind="bool"),
-    _run("settle_time", "s", "early stop: how long the decided state must last", 50e-6, "(0, inf)"),
-    _run("energy_fraction", "", "early stop: kinetic energy left, as a fraction of the initial", 1e-3, "(0, 1)"),
+    _run("early_stop", "", "end once the outcome is settled (steady state, docs/model.md); false: run to max_time",
+         True, kind="bool"),
+    _run("settle_time", "s", "the settling window: how long the settled state must last; omitted: 5 periods of "
+         "the agglomerate bouncing on the wall under its weight (docs/model.md)", None, "(0, inf)", optional=True),
+    _run("energy_fraction", "", "settled: kinetic energy per particle below this fraction of max(m V^2/2, m g R)",
+         1e-3, "(0, 1)"),
     _run("pancake_apex", "m", "pancaking: highest apex of a flattened agglomerate; omitted: one primary "
          "diameter", None, "(0, inf)", optional=True),
     _run("domain_half_width", "m", "half width of the box around the initial centre; leaving it takes a "
@@ -189,4 +207,6 @@ def setting(name: str) -> Setting:
 
 
 __all__ = ["SETTINGS", "BY_NAME", "MAX_SURFACE_ENERGY", "DEFAULT_SNAPSHOT_TIMES_S", "DEFAULT_TIME_AFTER_CONTACT_S",
+           "DEFAULT_MAX_TIME_MIN_S", "DEFAULT_MAX_TIME_MAX_S", "DEFAULT_MAX_TIME_DIAMETERS", "SETTLE_PERIODS",
+           "SETTLE_MIN_SAMPLES",
            "by_owner", "by_group", "by_table", "setting"]

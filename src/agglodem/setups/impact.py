@@ -2,7 +2,8 @@
 
 `impact(agglomerate, velocity, ...)` places the agglomerate a small gap above the
 wall (optionally after a seeded random rotation), gives every primary (0, 0, -V),
-runs with gravity on, samples the measurements of SPEC 9 at a fixed interval,
+runs with gravity on until the outcome is settled (SPEC 8, `analysis/tracker.py`), a cap
+or a fixed end time, samples the measurements of SPEC 9 at a fixed interval,
 classifies the regime (SPEC 10) and writes a run folder:
 
   config.json      resolved settings, material, contact options, agglomerate source
@@ -12,6 +13,9 @@ classifies the regime (SPEC 10) and writes a run folder:
   snapshots/       particles_NNNN.vtu, bonds_NNNN.vtu (ParaView; particles.pvd and
                    bonds.pvd load them as a series) and snapshot_NNNN.h5 (for figures)
   checkpoint.h5    while running; removed when the run has finished
+  end_state.h5     the state the run ended in, in the checkpoint's form: `impact(...,
+                   resume=True)` with a later end_time or a larger max_time continues
+                   from it, bit for bit as if the run had been made that long at once
 
 Every file is written under a temporary name and renamed, so none is ever half-written.
 """
@@ -48,12 +52,19 @@ from ..io.hdf5_state import write_state
 from ..io.timeseries import TimeSeriesWriter
 from ..io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
 from ..physics.contact.model import as_model
-from ..physics.materials import default_time_step
+from ..physics.materials import default_time_step, particle_mass
 from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
 from ..physics.contact.history import FT_X, FT_Z, U_X, U_Z
-from ..physics.materials import Material
-from ..settings.definitions import DEFAULT_SNAPSHOT_TIMES_S, DEFAULT_TIME_AFTER_CONTACT_S
+from ..physics.materials import Material, effective_modulus
+from ..settings.definitions import (
+    DEFAULT_MAX_TIME_DIAMETERS,
+    DEFAULT_MAX_TIME_MAX_S,
+    DEFAULT_MAX_TIME_MIN_S,
+    DEFAULT_SNAPSHOT_TIMES_S,
+    SETTLE_MIN_SAMPLES,
+    SETTLE_PERIODS,
+)
 from ..settings.schema import validate
 
 TIMESERIES_COLUMNS = {
@@ -80,12 +91,14 @@ class ImpactSettings:
     """What an impact run does (SPEC 8); SI units, the unit in each docstring.
 
     velocity: V [m/s], normal to the wall. rotation_seed: seeded random rotation of the
-    agglomerate before impact (None: as prepared). end_time: simulated time [s] from
-    release (None: the approach plus 200 us after first contact). dt [s]: None picks
-    the Table 2 step for V (SPEC 6). gap [m]: lowest surface above the wall at release.
+    agglomerate before impact (None: as prepared). end_time: a fixed end, simulated time
+    [s] from release (None: steady state). max_time [s]: the cap, time after the first
+    wall contact (None: max(1 ms, 4 D/V), at most 10 ms). dt [s]: None picks the Table 2
+    step for V (SPEC 6). gap [m]: lowest surface above the wall at release.
     sample_interval [s]: time-series interval. snapshot_times [s]: after first contact.
-    early_stop: end once the regime is decided (`ImpactTracker.decided`).
-    settle_time [s], energy_fraction [-]: the tracker's early-stop thresholds.
+    early_stop: end once the outcome is settled (`ImpactTracker.decided`; without an
+    end_time). settle_time [s]: the settling window (None: `settle_window`);
+    energy_fraction [-]: the settling floor's f (`analysis/tracker.py`).
     pancake_apex [m]: SPEC 10 `pancake_apex_m` (None: one primary diameter).
     domain_half_width, domain_height [m]: the SPEC 2 box around the initial centre.
     checkpoint_interval [s of wall time] between checkpoints. threads: numba threads.
@@ -94,12 +107,13 @@ class ImpactSettings:
     velocity: float
     rotation_seed: int | None = None
     end_time: float | None = None
+    max_time: float | None = None
     dt: float | None = None
     gap: float = 1e-7
     sample_interval: float = 5e-7
     snapshot_times: tuple[float, ...] = DEFAULT_SNAPSHOT_TIMES_S
     early_stop: bool = True
-    settle_time: float = 50e-6
+    settle_time: float | None = None
     energy_fraction: float = 1e-3
     pancake_apex: float | None = None
     domain_half_width: float = 0.5e-3
@@ -126,6 +140,33 @@ class ImpactSettings:
 def contact_time_after_release(gap, velocity, gravity=GRAVITY_M_S2):
     """Time [s] to close `gap` [m] at initial speed V [m/s] under gravity: gap = V t + g t^2 / 2."""
     return (math.sqrt(velocity * velocity + 2.0 * gravity * gap) - velocity) / gravity
+
+
+def agglomerate_diameter(positions, radii):
+    """D [m]: twice the largest distance of a primary's surface from the centroid."""
+    x = np.asarray(positions, dtype=np.float64)
+    return 2.0 * float((np.linalg.norm(x - x.mean(axis=0), axis=1) + np.asarray(radii)).max())
+
+
+def default_max_time(diameter, velocity):
+    """The cap [s] after the first contact: max(1 ms, 4 D/V), at most 10 ms (SPEC 8)."""
+    return min(DEFAULT_MAX_TIME_MAX_S, max(DEFAULT_MAX_TIME_MIN_S, DEFAULT_MAX_TIME_DIAMETERS * diameter / velocity))
+
+
+def wall_vibration_period(masses, radius, material, gravity=GRAVITY_M_S2):
+    """Period [s] of the agglomerate bouncing on one wall contact under its own weight.
+
+    T = 2 pi sqrt(M / k), k = dP/d(delta) = (6 E*^2 R P)^(1/3) the Hertz stiffness of a
+    sphere of radius R on the wall at the load P = M g, E* the particle-wall modulus. It
+    is the slowest oscillation of an agglomerate at rest on the wall (13 us for 60
+    primaries of 5 um, 57 us for 5000; internal modes through the bonds are faster,
+    0.1-2 us per contact): more wall contacts or wall adhesion only stiffen it.
+    """
+    total = float(np.sum(masses))
+    e_star = effective_modulus(material.youngs_modulus, material.poisson_ratio, material.wall_modulus,
+                               material.wall_poisson)
+    stiffness = (6.0 * e_star**2 * radius * total * gravity) ** (1.0 / 3.0)
+    return 2.0 * math.pi * math.sqrt(total / stiffness)
 
 
 def random_rotation(seed):
@@ -182,6 +223,8 @@ class _RunState:
     coordination_initial: float = 0.0
     wall_time_s: float = 0.0
     stop_reason: str = ""
+    #: (time [s], step, reason) of the first sample at which the outcome was settled (SPEC 8)
+    first_settled: tuple | None = None
 
 
 def _source_digest(agglomerate):
@@ -209,18 +252,37 @@ class ImpactRun:
         self.dt = settings.dt if settings.dt is not None else default_time_step(
             settings.velocity, radius, self.material)
         self.contact_time = contact_time_after_release(settings.gap, settings.velocity)
-        self.end_time = (settings.end_time if settings.end_time is not None
-                         else self.contact_time + DEFAULT_TIME_AFTER_CONTACT_S)
+        self.diameter = agglomerate_diameter(agglomerate.positions, agglomerate.radii)
+        self.max_time = (settings.max_time if settings.max_time is not None
+                         else default_max_time(self.diameter, settings.velocity))
+        # a fixed end, or the cap; the settling rules end the run earlier unless end_time is given
+        self.fixed_end = settings.end_time is not None
+        self.rules_end = settings.early_stop and not self.fixed_end
+        self.end_time = settings.end_time if self.fixed_end else self.contact_time + self.max_time
         if self.end_time <= self.contact_time:
             raise InputError(
                 f"end_time {self.end_time:.3e} s ends before the agglomerate reaches the wall "
                 f"({self.contact_time:.3e} s after release at V = {settings.velocity} m/s): use a later end time")
         self.pancake_apex = settings.pancake_apex if settings.pancake_apex is not None else 2.0 * radius
+        self.wall_period = wall_vibration_period(
+            particle_mass(np.asarray(agglomerate.radii, dtype=np.float64), self.material.density), radius,
+            self.material)
+        self.settle_window = (settings.settle_time if settings.settle_time is not None
+                              else max(SETTLE_PERIODS * self.wall_period, SETTLE_MIN_SAMPLES * settings.sample_interval))
+        from .agglomerate import bond_cycle_energy
+
+        self.bond_energy = (bond_cycle_energy(agglomerate.surface_energy, radius, self.material)
+                            if agglomerate.surface_energy > 0 else None)
         self.config = {
             "agglodem_version": __version__,
             "impact": settings.to_dict(),
             "dt_s": self.dt,
             "end_time_s": self.end_time,
+            "fixed_end": self.fixed_end,
+            "max_time_s": self.max_time,
+            "settle_window_s": self.settle_window,
+            "wall_vibration_period_s": self.wall_period,
+            "agglomerate_diameter_m": self.diameter,
             "contact_time_s": self.contact_time,
             "pancake_apex_m": self.pancake_apex,
             "material": self.material.to_dict(),
@@ -249,8 +311,9 @@ class ImpactRun:
             threads=settings.threads)
         bonds = self.sim.bonds()
         tracker = ImpactTracker(settings.velocity, domain_height_m=settings.domain_height,
+                                domain_half_width_m=settings.domain_half_width,
                                 pancake_apex_m=self.pancake_apex, energy_fraction=settings.energy_fraction,
-                                settle_time_s=settings.settle_time)
+                                settle_time_s=self.settle_window, bond_energy_j=self.bond_energy)
         self.state = _RunState(tracker=tracker, bonds_at_impact=(bonds["i"].copy(), bonds["j"].copy()),
                                coordination_initial=coordination_number(n, bonds["i"], bonds["j"]))
         self.sample_steps = max(1, int(round(settings.sample_interval / self.dt)))
@@ -274,8 +337,8 @@ class ImpactRun:
             raise InputError(f"{out} already holds a run ({', '.join(markers)}): pass --overwrite to replace "
                              f"it or --resume to continue it")
         if markers and overwrite:
-            for p in ("summary.json", "checkpoint.h5", "checkpoint.h5.prev", "config.json", "timeseries.h5",
-                      "fragments.csv"):
+            for p in ("summary.json", "checkpoint.h5", "checkpoint.h5.prev", "end_state.h5", "config.json",
+                      "timeseries.h5", "fragments.csv"):
                 (out / p).unlink(missing_ok=True)
             snaps = out / "snapshots"
             if snaps.is_dir():
@@ -291,38 +354,92 @@ class ImpactRun:
             atomic_write_json(out / "config.json", self.config)
 
     def check_same_run(self):
-        """Refuse to resume a folder whose run had another agglomerate or other settings."""
+        """Refuse to resume a folder whose run had another agglomerate or other settings, naming them.
+
+        Only the end may differ (end_time, max_time, early_stop): `continue_run` then checks
+        that the run can go on from where it is.
+        """
         saved = json.loads((self.output / "config.json").read_text())
-        if _comparable(saved) != _comparable(self.config):
-            raise InputError(f"{self.output} holds a run with other settings; resume needs the same agglomerate "
-                             f"and settings (or use --overwrite)")
+        differ = config_differences(saved, self.config)
+        if differ:
+            raise InputError(f"{self.output} holds a run with other settings ({'; '.join(differ)}); resume needs the "
+                             f"same agglomerate and settings, only end_time and max_time may change (or use "
+                             f"--overwrite)")
 
     def try_resume(self):
         """Load the checkpoint if there is one; True if the run continues from it."""
         path = self.checkpoint_path
         if path is None or not path.exists():
             return False
+        self._restore(path)
+        self.continue_run()
+        return True
+
+    def _restore(self, path):
         arrays, attrs, groups = load_checkpoint(path)
         scalars = json.loads(attrs["simulation_scalars"])
         self.sim.restore_state(arrays, scalars)
-        self.state = pickle.loads(arrays["run_state"].tobytes())
-        return True
+        state = pickle.loads(arrays["run_state"].tobytes())
+        if not hasattr(state, "first_settled") or not hasattr(state.tracker, "_rest_since"):
+            raise InputError(f"{path} was written by an agglodem from before runs ended at steady state; it cannot "
+                             f"be continued: rerun with --overwrite")
+        self.state = state
 
-    def write_checkpoint(self):
-        if self.checkpoint_path is None:
+    def continue_run(self):
+        """After a restore: "ended" if these settings end the run exactly where it is, "continues" if
+        they end it later; refused if they would have ended it earlier (a run cannot be shortened)."""
+        sim, st = self.sim, self.state
+        stop_step, why, settled = self.total_steps, ("end_time" if self.fixed_end else "max_time"), None
+        if self.rules_end and st.first_settled is not None and st.first_settled[1] <= stop_step:
+            stop_step, settled = st.first_settled[1], st.first_settled[2]
+            why = f"settled at that sample: {settled}"
+        if stop_step < sim.step:
+            raise InputError(
+                f"{self.output} holds a run that went to t = {sim.time:.6g} s; these settings end it earlier, at "
+                f"{stop_step * self.dt:.6g} s ({why}): a shorter run needs --overwrite")
+        if stop_step == sim.step:
+            st.stop_reason = f"settled: {settled}" if settled is not None else st.stop_reason
+            return "ended"
+        st.stop_reason = ""
+        return "continues"
+
+    def extend(self, *, progress=False):
+        """Continue a finished run in the folder with a later end (end_time, max_time); see `impact`."""
+        self.check_same_run()
+        saved = json.loads((self.output / "config.json").read_text())
+        if _canonical(saved) == _canonical(self.config):
+            return load_result(self.output)
+        path = self.output / "end_state.h5"
+        if not path.exists():
+            raise InputError(f"{self.output} holds a finished run without its end state (end_state.h5, which runs "
+                             f"keep since they end at steady state); it cannot be continued: rerun it with --overwrite")
+        self._restore(path)
+        if self.continue_run() == "ended":
+            return load_result(self.output)
+        atomic_write_json(self.output / "config.json", self.config)
+        return self.run(progress=progress)
+
+    def write_checkpoint(self, path=None):
+        path = self.checkpoint_path if path is None else path
+        if path is None:
             return
         arrays, scalars = self.sim.checkpoint_state()
         arrays["run_state"] = np.frombuffer(pickle.dumps(self.state), dtype=np.uint8)
         units = {k: "1" for k in arrays if k not in ("positions", "velocities", "angular_velocities")}
         units.update(acc="m/s^2", ang_acc="rad/s^2", exit_velocity="m/s", wall_force_per_particle="N",
                      ref_positions="m", centripetal_centre="m")
-        save_checkpoint(self.checkpoint_path, arrays,
+        save_checkpoint(path, arrays,
                         {"simulation_scalars": json.dumps(scalars), "config": json.dumps(self.config)},
                         units=units)
 
     # -- the run ------------------------------------------------------------
     def run(self, *, progress=False):
-        """Run (or continue) to the end time or the early stop; returns an `ImpactResult`."""
+        """Run (or continue) to steady state, the cap or the fixed end; returns an `ImpactResult`.
+
+        The loop samples on multiples of the sample interval only, so that where a run ends
+        does not change its samples: the state it ends in (end_state.h5) continues bit for
+        bit. The end's own sample, off that grid, is taken by `_finish`.
+        """
         sim, st, s = self.sim, self.state, self.settings
         if sim.step == 0:
             self._sample()
@@ -345,26 +462,37 @@ class ImpactRun:
                        and sim.step >= self.snapshot_steps[st.next_snapshot]):
                     self._snapshot()
                     st.next_snapshot += 1
-                if sim.step % self.sample_steps == 0 or sim.step >= self.total_steps:
+                if sim.step % self.sample_steps == 0:
                     self._sample()
                     decided, reason = st.tracker.decided()
-                    if s.early_stop and decided:
-                        st.stop_reason = f"early stop: {reason}"
+                    if decided and st.first_settled is None:
+                        st.first_settled = (sim.time, sim.step, reason)
+                    if self.rules_end and decided:
+                        st.stop_reason = f"settled: {reason}"
                 st.wall_time_s = wallclock.monotonic() - started
                 if bar is not None:
                     bar.update(sim.step - before)
                     bar.set_postfix_str(f"t={sim.time * 1e6:.2f} us")
-                if (self.checkpoint_path is not None and not st.stop_reason
+                if (self.checkpoint_path is not None and not st.stop_reason and sim.step < self.total_steps
                         and wallclock.monotonic() - last_checkpoint >= s.checkpoint_interval):
                     self.write_checkpoint()
                     last_checkpoint = wallclock.monotonic()
         finally:
             if bar is not None:
                 bar.close()
-        if not st.stop_reason:
-            st.stop_reason = "end time reached"
         st.wall_time_s = wallclock.monotonic() - started
+        if self.output is not None:
+            self.write_checkpoint(self.output / "end_state.h5")
         return self._finish()
+
+    def _end_reason(self, decided, reason):
+        """stop_reason of a run that the settling rules did not end."""
+        if self.fixed_end:
+            return "end time reached"
+        cap = f"cap reached: max_time {self.max_time:.6g} s after the first contact"
+        if not self.settings.early_stop:
+            return f"{cap} (early_stop off)"
+        return f"{cap}; settled at the end ({reason})" if decided else f"{cap}; not settled: {reason}"
 
     def _measure(self):
         """One row of the SPEC 9 measurements, and the labels and bonds it used."""
@@ -444,6 +572,9 @@ class ImpactRun:
         sim, st, s = self.sim, self.state, self.settings
         if not st.rows or st.rows[-1]["time_s"] != sim.time:
             self._sample()
+        settled, reason = st.tracker.decided()
+        if not st.stop_reason:
+            st.stop_reason = self._end_reason(settled, reason)
         row, labels, bonds = self._measure()
         table = fragment_table(labels, sim.positions, sim.velocities, sim.radii, sim.masses, sim.wall_contacts(),
                                s.velocity, active=sim.active)
@@ -473,6 +604,11 @@ class ImpactRun:
             "coordination_number_initial": st.coordination_initial,
             "coordination_number_final": row["coordination_number"],
             "coordination_number_final_largest": row["coordination_number_largest"],
+            "settled": bool(settled),
+            "partition_last_changed_s": st.tracker.partition_last_changed_s,
+            "time_after_contact_s": sim.time - self.contact_time,
+            "settle_window_s": self.settle_window,
+            "max_time_s": self.max_time,
             "simulated_time_s": sim.time,
             "steps": sim.step,
             "dt_s": self.dt,
@@ -497,20 +633,37 @@ class ImpactRun:
                 table.to_csv(tmp, index=False)
             atomic_write_json(self.output / "summary.json", summary)
             for p in (self.checkpoint_path, self.checkpoint_path.with_name("checkpoint.h5.prev")):
-                p.unlink(missing_ok=True)
+                p.unlink(missing_ok=True)  # end_state.h5 stays: a later end continues from it
         return ImpactResult(summary=summary, fragments=table, timeseries=series, output=self.output)
 
 
-def _comparable(config):
-    """The parts of a config that must match for a resume (not paths or versions)."""
-    c = dict(config)
-    c.pop("agglodem_version", None)
-    agg = dict(c.pop("agglomerate", {}))
-    agg.pop("path", None)
-    impact = dict(c.pop("impact", {}))
-    impact.pop("threads", None)
-    impact.pop("checkpoint_interval", None)
-    return json.dumps({**c, "agglomerate": agg, "impact": impact}, sort_keys=True)
+#: Config entries that may change when a run is resumed or continued: where it ends.
+END_KEYS = ("end_time_s", "fixed_end", "max_time_s", "impact.end_time", "impact.max_time", "impact.early_stop")
+#: Entries that never decide a result: paths, versions, threads, checkpoints.
+IGNORED_KEYS = ("agglodem_version", "agglomerate.path", "impact.threads", "impact.checkpoint_interval")
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _canonical(config, skip=IGNORED_KEYS):
+    """The config as {dotted key: JSON text}, without `skip` (tuples and lists compare alike)."""
+    return {k: json.dumps(v, sort_keys=True) for k, v in _flatten(config).items() if k not in skip}
+
+
+def config_differences(saved, now, *, allow=END_KEYS):
+    """["key: saved -> now", ...] for the entries of two run configs that differ (besides `allow`)."""
+    a, b = _canonical(saved, IGNORED_KEYS + tuple(allow)), _canonical(now, IGNORED_KEYS + tuple(allow))
+    return [f"{k}: {a.get(k, 'absent')} in the folder, {b.get(k, 'absent')} now"
+            for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
 
 
 def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=None, overwrite=False,
@@ -521,8 +674,11 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
     `ContactModel` or a named set's name (default: the agglomerate's). material: a `Material`
     for the impact, its wall settings included (default: the agglomerate's; its surface energy
     is replaced by the agglomerate's gamma). output: a run folder
-    (None: nothing written). resume: continue from the folder's checkpoint (or return the
-    finished result). Returns an `ImpactResult`.
+    (None: nothing written). resume: continue from the folder's checkpoint; for a finished
+    run, return its result, or, given a later end_time or a larger max_time, continue it
+    from its end state to the new end, bit for bit as a run made that long from the start.
+    A resume whose settings differ otherwise is refused, naming the settings. Returns an
+    `ImpactResult`.
     """
     path = None
     if isinstance(agglomerate, (str, Path)):
@@ -535,11 +691,11 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
     if output is not None:
         out = Path(output)
         if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():
-            run.check_same_run()
-            return load_result(out)
+            return run.extend(progress=progress)
         run.prepare_output(overwrite=overwrite, resume=resume)
         if resume:
             run.try_resume()
+            atomic_write_json(out / "config.json", run.config)
     return run.run(progress=progress)
 
 

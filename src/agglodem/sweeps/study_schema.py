@@ -253,16 +253,17 @@ class Axes:
 class RunSpec:
     """What each impact does (`ImpactSettings`, SPEC 8): SI units.
 
-    time_after_contact [s]: the run ends this long after the first wall contact (or earlier,
-    once the regime is decided, with early_stop). The other fields are `ImpactSettings`'s.
+    time_after_contact [s]: a fixed end, this long after the first wall contact (None: each
+    run ends at steady state or at max_time, SPEC 8). The other fields are `ImpactSettings`'s.
     """
 
-    time_after_contact: float
+    time_after_contact: float | None
+    max_time: float | None
     dt: float | None
     sample_interval: float
     snapshot_times: tuple
     early_stop: bool
-    settle_time: float
+    settle_time: float | None
     energy_fraction: float
     pancake_apex: float | None
     gap: float
@@ -270,14 +271,18 @@ class RunSpec:
     domain_height: float
 
     def end_time(self, velocity):
-        """End time [s] from release for an impact at V [m/s]: approach plus time_after_contact."""
+        """Fixed end [s] from release for an impact at V [m/s]: approach plus time_after_contact
+        (None without one: steady state)."""
         from ..setups.impact import contact_time_after_release
 
+        if self.time_after_contact is None:
+            return None
         return contact_time_after_release(self.gap, velocity) + self.time_after_contact
 
     def impact_settings(self, velocity, *, checkpoint_interval, threads):
         """Keyword arguments of `agglodem.impact` besides the agglomerate and V."""
-        return dict(end_time=self.end_time(velocity), dt=self.dt, sample_interval=self.sample_interval,
+        return dict(end_time=self.end_time(velocity), max_time=self.max_time, dt=self.dt,
+                    sample_interval=self.sample_interval,
                     snapshot_times=tuple(self.snapshot_times), early_stop=self.early_stop,
                     settle_time=self.settle_time, energy_fraction=self.energy_fraction,
                     pancake_apex=self.pancake_apex, gap=self.gap, domain_half_width=self.domain_half_width,
