@@ -50,9 +50,10 @@ held at every sample, with the fragment partition unchanged, for the settling wi
    M g (z_com - z_low) a fall or a tipping over of its centre of mass could release) is
    below the work W_b to break one bond, and, if it is the largest fragment, it cannot
    rise above `pancake_apex_m`. Then no bond can break and there is nothing to merge
-   with: the partition and the regime are fixed though the body still moves (an
-   agglomerate rocking on a non-adhesive wall at 0.002 m/s keeps 1e-17 J for more than
-   10 ms, 1/1000 of a bond at gamma = 0.02 J/m^2). At low gamma W_b is tiny and 3a decides.
+   with: the partition and the regime are fixed though the body still moves (a
+   60-primary agglomerate rocking on the non-adhesive wall after 0.002 m/s keeps ~1e-17 J
+   for more than 10 ms, a quarter of one bond at gamma = 0.02 J/m^2 with its fall
+   included). At low gamma W_b is tiny and 3a decides.
 4. Rules 2-3 hold at every sample for W and the partition has not changed for W. The
    window spans several oscillations of the agglomerate on the wall (the impact run
    sets it from the agglomerate, `ImpactRun.settle_window`), and excludes the instant of
