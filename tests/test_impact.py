@@ -224,6 +224,11 @@ def test_an_impact_at_two_millimetres_per_second_settles_by_rule_not_by_the_cap(
     assert s["time_after_contact_s"] < s["max_time_s"] == 10e-3
     # held for the settling window: nothing changed in the last settle_window_s
     assert s["simulated_time_s"] - s["partition_last_changed_s"] >= s["settle_window_s"]
+    # a COR only where the agglomerate really flew, otherwise the reason
+    if s["coefficient_of_restitution"] is None:
+        assert s["cor_note"]
+    else:
+        assert 0 < s["coefficient_of_restitution"] <= 1 and s["cor_note"] == ""
 
 
 def test_a_settled_run_continued_to_twice_its_stop_time_keeps_its_outcome_bit_for_bit(settled_slow, tmp_path):

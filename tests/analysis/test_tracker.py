@@ -325,3 +325,43 @@ def test_a_cluster_at_rest_on_one_contact_is_not_settled_until_it_stands_on_its_
     for k in range(14, 26):  # its four bottom particles on the wall
         tracker.update(k * DT, **state(-1e-9, 0.0))
     assert tracker.decided()[0]
+
+
+def test_a_bounce_of_particles_during_the_impact_is_not_a_lift_off():
+    # no particle touches the wall at one sample while the cluster still moves down at 0.7 V
+    tracker = ImpactTracker(1.0, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -1.0))
+    tracker.update(DT, **state(-1e-9, -0.8))
+    tracker.update(2 * DT, **state(1e-9, -0.7))
+    tracker.update(3 * DT, **state(-1e-9, -0.5))
+    cor, note = tracker.restitution()
+    assert cor is None and "moved towards the wall (v_z/V = -0.7)" in note
+    assert tracker.result()["cor"] == pytest.approx(-0.7, rel=1e-15)  # the raw first loss of contact
+
+
+def test_a_hop_much_shorter_than_its_ballistic_flight_is_not_a_lift_off():
+    # V = 2 mm/s: the cluster loses contact moving up at 1 mm/s (a flight of 0.2 ms) for one sample
+    tracker = ImpactTracker(0.002, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -0.002))
+    tracker.update(DT, **state(-1e-9, 0.0))
+    tracker.update(2 * DT, **state(1e-9, 0.001))
+    tracker.update(3 * DT, **state(-1e-9, 0.0))
+    cor, note = tracker.restitution()
+    assert cor is None and "a vibration on the wall, not a flight" in note
+
+
+def test_a_ballistic_first_flight_gives_the_cor():
+    tracker = ImpactTracker(1.0, settle_time_s=SETTLE)
+    k_lift = impact(tracker, 1.0, 0.5)
+    fly(tracker, k_lift, 1.0, 0.5, k_lift + 3)
+    assert tracker.restitution()[0] is None  # in flight for 0.3 us: too soon to tell
+    fly(tracker, k_lift, 1.0, 0.5, k_lift + 12)  # in flight for longer than the window
+    assert tracker.restitution() == (pytest.approx(0.5, rel=1e-15), "")
+
+
+def test_an_agglomerate_that_never_loses_contact_has_no_cor():
+    tracker = ImpactTracker(0.002, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -0.002))
+    tracker.update(DT, **state(-1e-9, 0.0))
+    assert tracker.restitution() == (None, "never lifted off: a particle touched the wall at every sample after the "
+                                           "first contact")

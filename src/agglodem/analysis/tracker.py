@@ -244,6 +244,40 @@ class ImpactTracker:
             "regime": None if s is None else self.regime().value,
         }
 
+    def restitution(self):
+        """(cor, note): the COR of SPEC 9 where the intact agglomerate lifted off, else (None, why).
+
+        Losing contact with the wall is not lifting off: during the impact, and on the wall at
+        low V, particles bounce off the wall while the agglomerate stays (SPEC 9's "first
+        instant at which no particle touches" then falls mid-impact). The first loss of
+        contact is a lift-off when the centre of mass moves away from the wall (v_z > 0) and
+        the flight lasts at least half of its ballistic time 2 v_z/g or the settling window,
+        whichever is shorter (a hop on the wall lasts less than a wall period).
+        """
+        if self._first_contact_time is None:
+            return None, "the agglomerate never touched the wall"
+        if self._lift_off_time is None:
+            return None, "never lifted off: a particle touched the wall at every sample after the first contact"
+        if self._cor is None:
+            return None, "the agglomerate had broken when it first lost contact with the wall"
+        vz = self._cor * self.impact_speed
+        if vz <= 0:
+            return None, (f"never lifted off: when it first lost contact with the wall (t = {self._lift_off_time:.4g} "
+                          f"s) its centre of mass moved towards the wall (v_z/V = {self._cor:.3g}): a bounce of "
+                          f"particles, not a flight")
+        flight = 2.0 * vz / self.gravity
+        needed = min(0.5 * flight, self.settle_time_s)
+        if self._first_flight_end_time is not None:
+            lasted = self._first_flight_end_time - self._lift_off_time
+            if lasted < needed:
+                return None, (f"never lifted off: it lost contact with the wall for {lasted:.3g} s, where a flight at "
+                              f"v_z = {vz:.3g} m/s (v_z/V = {self._cor:.3g}) lasts {flight:.3g} s: a vibration on "
+                              f"the wall, not a flight")
+        elif self._time - self._lift_off_time < needed:
+            return None, (f"the run ended {self._time - self._lift_off_time:.3g} s into the first flight (v_z/V = "
+                          f"{self._cor:.3g}), too soon to tell a lift-off from a hop on the wall ({needed:.3g} s)")
+        return self._cor, ""
+
     def _broken_off_fraction(self):
         """f_b of the latest sample; 0 once the intact agglomerate has left the domain (rule 1)."""
         return 0.0 if self._left_domain else self._sample["broken_off_fraction"]

@@ -579,6 +579,9 @@ class ImpactRun:
         table = fragment_table(labels, sim.positions, sim.velocities, sim.radii, sim.masses, sim.wall_contacts(),
                                s.velocity, active=sim.active)
         tracked = st.tracker.result()
+        cor, cor_note = st.tracker.restitution()
+        if cor is not None and row["broken_off_fraction"] != 0:
+            cor, cor_note = None, "the agglomerate is broken at the end: the COR is that of an intact agglomerate"
         material = self.material
         radius = float(np.min(sim.radii))
         summary = {
@@ -595,7 +598,8 @@ class ImpactRun:
             "delta": delta_parameter(material.density, radius, material.youngs_modulus, s.velocity,
                                      self.agglomerate.surface_energy) if self.agglomerate.surface_energy > 0
             else math.inf,
-            "coefficient_of_restitution": tracked["cor"] if row["broken_off_fraction"] == 0 else None,
+            "coefficient_of_restitution": cor,
+            "cor_note": cor_note,
             "first_flight_apex_m": tracked["first_flight_apex_m"],
             "n_wall_impacts": tracked["n_wall_impacts"],
             "first_contact_time_s": tracked["first_contact_time_s"],
