@@ -547,19 +547,19 @@ def apply_contact(hf, hi, row, overlap, nx, ny, nz, vcx, vcy, vcz, reduced_radiu
             stage[TANGENTIAL_Y, 0], stage[TANGENTIAL_Z, 0], stage[NORMAL_FORCE, 0])
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def lever_arm(radius, overlap, torque_arm):
     """Arm of a pair's tangential force in its torque [m]: R - alpha/2 (default), or R (option "radius")."""
     return radius if torque_arm == TORQUE_ARM_RADIUS else radius - 0.5 * overlap
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def velocity_arm(radius, overlap, torque_arm):
     """Arm of the spin in the contact velocity [m]: R - alpha/2 (default), or R ("radius", "lammps")."""
     return radius - 0.5 * overlap if torque_arm == TORQUE_ARM_CONTACT else radius
 
 
-@njit(**JIT)
+@njit(**INLINE)
 def wall_lever_arm(radius, overlap, torque_arm):
     """Arm of a wall contact's tangential force in the torque [m]: as a pair's, but R for "lammps"."""
     return radius if torque_arm == TORQUE_ARM_LAMMPS else lever_arm(radius, overlap, torque_arm)
