@@ -17,7 +17,7 @@ from numba import njit
 
 from .._jit import INLINE
 from ..errors import InputError
-from .materials import ContactParameters, Material, contact_parameters
+from .materials import ContactParameters, Material, wall_parameters
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -62,9 +62,7 @@ class PlaneWall:
 
     def parameters(self, material: Material, model=None) -> ContactParameters:
         """Particle-wall `ContactParameters` of this wall under `model`."""
-        m = self.material_of(material)
-        return contact_parameters(m.youngs_modulus, m.poisson_ratio, m.wall_modulus, m.wall_poisson,
-                                  m.wall_friction, m.wall_restitution, m.wall_surface_energy, model)
+        return wall_parameters(self.material_of(material), model)
 
     def signed_distance(self, positions):
         """(x - p) . n [m] of each position (N, 3): the height above the plane."""
