@@ -34,17 +34,18 @@ def _repeat_kick_drift(n, x, v, w, a, aa, active, ref, dt, half_skin, domain, ex
 
 
 @njit
-def _repeat_pair_forces(n, x, v, w, r, m, active, pi, pj, hf, hi, terms, dt, params, flags, consts):
+def _repeat_contact_forces(n, x, v, w, r, m, active, pi, pj, hf, hi, terms, walls, whf, whi, wall_terms, dt,
+                           params, flags, consts):
     for _ in range(n):
-        stepper.pair_forces(x, v, w, r, m, active, pi, pj, hf, hi, terms, dt, params, flags, consts)
+        stepper.contact_forces(x, v, w, r, m, active, pi, pj, hf, hi, terms, walls, whf, whi, wall_terms, dt,
+                               params, flags, consts)
 
 
 @njit
-def _repeat_gather_kick(n, x, v, w, a, aa, r, m, inertia, active, start, entries, terms, whf, whi, wf, dt,
-                        wall_params, flags, wall_on, body, consts):
+def _repeat_gather_kick(n, x, v, w, a, aa, m, inertia, active, start, entries, terms, wall_terms, wf, dt, body):
     for _ in range(n):
-        stepper.gather_kick(x, v, w, a, aa, r, m, inertia, active, start, entries, terms, whf, whi, wf, dt,
-                            wall_params, flags, wall_on, body, consts, True)
+        stepper.gather_kick(x, v, w, a, aa, m, inertia, active, start, entries, terms, wall_terms, wf, dt, body,
+                            True)
 
 
 @njit
@@ -60,6 +61,7 @@ def kernel_seconds(sim, repeats):
     hf, hi, whf, whi = sim.pair_hf.copy(), sim.pair_hi.copy(), sim.wall_hf.copy(), sim.wall_hi.copy()
     n_pairs = sim.pair_i.shape[0]
     terms = np.zeros((n_pairs, stepper.N_PAIR_TERMS))
+    wall_terms = np.zeros((sim._wall_table.point.shape[0] * x.shape[0], stepper.N_WALL_TERMS))
     active = sim.active.copy()
     exit_step, exit_velocity = sim.exit_step.copy(), sim.exit_velocity.copy()
     wf = np.zeros_like(x)
@@ -68,13 +70,12 @@ def kernel_seconds(sim, repeats):
     calls = {
         "integration (first kick, drift, domain exits)": lambda n: _repeat_kick_drift(
             n, x, v, w, a, aa, active, ref, 0.0, 0.5 * sim.skin, sim._domain(), exit_step, exit_velocity),
-        "pair forces": lambda n: _repeat_pair_forces(
-            n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, terms, sim.dt,
-            params, sim._flags, consts),
-        "integration (gather, wall, second kick)": lambda n: _repeat_gather_kick(
-            n, x, v, w, a, aa, sim.radii, sim.masses, sim.inertias, sim.active, sim._csr_start,
-            sim._csr_entries, terms, whf, whi, wf, 0.0, sim._wall_params, sim._flags, sim.wall,
-            sim._body(), consts),
+        "contact forces (pairs and wall)": lambda n: _repeat_contact_forces(
+            n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, terms,
+            sim._wall_table, whf, whi, wall_terms, sim.dt, params, sim._flags, consts),
+        "integration (gather, second kick)": lambda n: _repeat_gather_kick(
+            n, x, v, w, a, aa, sim.masses, sim.inertias, sim.active, sim._csr_start, sim._csr_entries, terms,
+            wall_terms, wf, 0.0, sim._body()),
         "neighbour search (per rebuild)": lambda n: _repeat_rebuild(
             n, x, sim.radii, sim.active, ref, sim.skin, sim.pair_i, sim.pair_j, sim.pair_hf.copy(),
             sim.pair_hi.copy()),

@@ -336,7 +336,42 @@ def test_a_bounce_of_particles_during_the_impact_is_not_a_lift_off():
     tracker.update(3 * DT, **state(-1e-9, -0.5))
     cor, note = tracker.restitution()
     assert cor is None and "moved towards the wall (v_z/V = -0.7)" in note
-    assert tracker.result()["cor"] == pytest.approx(-0.7, rel=1e-15)  # the raw first loss of contact
+    # z_low + v_z^2/(2g) of that sample is 25 mm, above H: taken as a first-flight apex it made
+    # the intact agglomerate on the wall a rebound
+    result = tracker.result()
+    assert result["cor"] is None and result["first_flight_apex_m"] is None and result["lift_off_time_s"] is None
+    assert tracker.regime() is Regime.VIBRATION
+
+
+def test_after_a_bounce_of_particles_the_first_true_lift_off_gives_the_cor_and_apex():
+    tracker = ImpactTracker(1.0, settle_time_s=SETTLE, domain_height_m=H)
+    tracker.update(0.0, **state(1e-7, -1.0))
+    tracker.update(DT, **state(-1e-9, -0.8))
+    tracker.update(2 * DT, **state(1e-9, -0.7))  # particles bounce off; the body still moves down
+    for k in (3, 4):
+        tracker.update(k * DT, **state(-1e-9, 0.1))
+    k_lift = 5
+    tracker.update(k_lift * DT, **state(0.0, 0.5))
+    for k in range(k_lift + 1, k_lift + 15):
+        fly(tracker, k_lift, 1.0, 0.5, k)
+    assert tracker.restitution() == (pytest.approx(0.5, rel=1e-15), "")
+    result = tracker.result()
+    assert result["lift_off_time_s"] == k_lift * DT
+    assert result["first_flight_apex_m"] == pytest.approx(0.5**2 / (2 * G), rel=1e-15, abs=0.0)
+    assert tracker.regime() is Regime.REBOUND  # apex 12.7 mm > H
+
+
+def test_after_a_hop_the_next_loss_of_contact_is_looked_at_afresh():
+    tracker = ImpactTracker(0.002, settle_time_s=SETTLE)
+    tracker.update(0.0, **state(1e-7, -0.002))
+    tracker.update(DT, **state(-1e-9, 0.0))
+    tracker.update(2 * DT, **state(1e-9, 0.001))  # a hop of one sample: a flight at 1 mm/s lasts 0.2 ms
+    tracker.update(3 * DT, **state(-1e-9, 0.0))
+    assert tracker.result()["lift_off_time_s"] is None
+    tracker.update(4 * DT, **state(1e-9, 0.001))  # a second hop, still in the air at the end
+    assert tracker.result()["lift_off_time_s"] == 4 * DT
+    cor, note = tracker.restitution()
+    assert cor is None and "too soon to tell" in note
 
 
 def test_a_hop_much_shorter_than_its_ballistic_flight_is_not_a_lift_off():

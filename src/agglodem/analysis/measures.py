@@ -6,6 +6,7 @@ centre-of-mass quantities and the centre-slice force network. All inputs are SI
 state arrays; nothing here integrates.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -100,7 +101,7 @@ def normalised_vertical_velocity(velocities, masses, impact_speed, members=None)
     if masses is None:
         return float(vz.mean() / impact_speed)
     weights = np.asarray(masses, dtype=np.float64)[index]
-    return float(np.dot(weights, vz) / weights.sum() / impact_speed)
+    return _dot(weights, vz) / math.fsum(weights) / impact_speed
 
 
 def kinetic_energies(velocities, angular_velocities, masses, radii, members=None):
@@ -115,7 +116,7 @@ def kinetic_energies(velocities, angular_velocities, masses, radii, members=None
     v2 = np.sum(np.asarray(velocities, dtype=np.float64)[index] ** 2, axis=1)
     w2 = np.sum(np.asarray(angular_velocities, dtype=np.float64)[index] ** 2, axis=1)
     inertia = 0.4 * m * np.asarray(radii, dtype=np.float64)[index] ** 2
-    return 0.5 * float(np.dot(m, v2)), 0.5 * float(np.dot(inertia, w2))
+    return 0.5 * _dot(m, v2), 0.5 * _dot(inertia, w2)
 
 
 def centre_of_mass(positions, masses, members=None):
@@ -180,7 +181,14 @@ def _mass_weighted_mean(vectors, masses, members):
     masses = np.asarray(masses, dtype=np.float64)
     index = _member_indices(masses.size, members)
     m = masses[index]
-    return m @ np.asarray(vectors, dtype=np.float64)[index] / m.sum()
+    v = np.asarray(vectors, dtype=np.float64)[index]
+    return np.array([_dot(m, v[:, d]) for d in range(3)]) / math.fsum(m)
+
+
+def _dot(a, b):
+    """sum(a b), correctly rounded (math.fsum): the same bits on every machine, where np.dot
+    goes through the CPU's BLAS kernel (AVX-512 and AVX2 kernels differ in the last bit)."""
+    return math.fsum((a * b).tolist())
 
 
 def _member_indices(n_particles, members):

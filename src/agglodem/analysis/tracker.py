@@ -5,9 +5,14 @@ state; the tracker never integrates. Sampling is discrete, so every event is see
 the first sample after it happens:
 
 - first wall contact: the first sample at which an active particle touches the wall;
-- lift-off: the first later sample at which no active particle touches the wall. If the
-  agglomerate is intact there (broken-off fraction 0), COR = v_z,com/V and the apex of
-  its first flight, z_low + v_z,com^2/(2g), are taken at that sample (SPEC 9, 10). Gravity
+- lift-off: the first later sample at which no active particle touches the wall and the
+  centre of mass moves away from it. If the agglomerate is intact there (broken-off
+  fraction 0), COR = v_z,com/V and the apex of its first flight, z_low + v_z,com^2/(2g),
+  are taken at that sample (SPEC 9, 10). A loss of contact with the centre of mass moving
+  towards the wall (particles bouncing off it mid-impact), or one back on the wall within
+  min(half its ballistic time 2 v_z/g, W), is a bounce or a hop, not a lift-off: the
+  next loss of contact is looked at afresh, and the COR stays null if none is a lift-off.
+  Gravity
   has slowed the body by at most g * (sample interval) since the true lift-off, so the
   COR is low by up to g*dt_sample/V (5e-6 m/s for 100 steps of 5.3e-9 s); the apex is
   a flight invariant and not affected. A contact shorter than the sample interval can
@@ -129,6 +134,7 @@ class ImpactTracker:
         self._first_flight_apex = None
         self._first_flight_end_time = None
         self._in_first_flight = False
+        self._rejected_lift_off = None  # why the first loss of contact was not a lift-off
         self._n_wall_impacts = 0
         self._largest_was_touching = False
         self._left_domain = False
@@ -249,31 +255,23 @@ class ImpactTracker:
 
         Losing contact with the wall is not lifting off: during the impact, and on the wall at
         low V, particles bounce off the wall while the agglomerate stays (SPEC 9's "first
-        instant at which no particle touches" then falls mid-impact). The first loss of
-        contact is a lift-off when the centre of mass moves away from the wall (v_z > 0) and
-        the flight lasts at least half of its ballistic time 2 v_z/g or the settling window,
-        whichever is shorter (a hop on the wall lasts less than a wall period).
+        instant at which no particle touches" then falls mid-impact). A loss of contact is a
+        lift-off when the centre of mass moves away from the wall (v_z > 0) and the flight
+        lasts at least half of its ballistic time 2 v_z/g or the settling window, whichever
+        is shorter (a hop on the wall lasts less than a wall period); the COR is that of the
+        first lift-off, and the note says why the first loss of contact was not one.
         """
         if self._first_contact_time is None:
             return None, "the agglomerate never touched the wall"
         if self._lift_off_time is None:
+            if self._rejected_lift_off is not None:
+                return None, self._rejected_lift_off
             return None, "never lifted off: a particle touched the wall at every sample after the first contact"
         if self._cor is None:
             return None, "the agglomerate had broken when it first lost contact with the wall"
         vz = self._cor * self.impact_speed
-        if vz <= 0:
-            return None, (f"never lifted off: when it first lost contact with the wall (t = {self._lift_off_time:.4g} "
-                          f"s) its centre of mass moved towards the wall (v_z/V = {self._cor:.3g}): a bounce of "
-                          f"particles, not a flight")
-        flight = 2.0 * vz / self.gravity
-        needed = min(0.5 * flight, self.settle_time_s)
-        if self._first_flight_end_time is not None:
-            lasted = self._first_flight_end_time - self._lift_off_time
-            if lasted < needed:
-                return None, (f"never lifted off: it lost contact with the wall for {lasted:.3g} s, where a flight at "
-                              f"v_z = {vz:.3g} m/s (v_z/V = {self._cor:.3g}) lasts {flight:.3g} s: a vibration on "
-                              f"the wall, not a flight")
-        elif self._time - self._lift_off_time < needed:
+        needed = min(0.5 * 2.0 * vz / self.gravity, self.settle_time_s)
+        if self._first_flight_end_time is None and self._time - self._lift_off_time < needed:
             return None, (f"the run ended {self._time - self._lift_off_time:.3g} s into the first flight (v_z/V = "
                           f"{self._cor:.3g}), too soon to tell a lift-off from a hop on the wall ({needed:.3g} s)")
         return self._cor, ""
@@ -299,14 +297,38 @@ class ImpactTracker:
         if any_touching and self._first_contact_time is None:
             self._first_contact_time = self._time
         elif self._first_contact_time is not None and not any_touching and self._lift_off_time is None:
-            self._lift_off_time = self._time
-            if intact:
-                self._cor = float(props.velocity[0, 2] / self.impact_speed)
-                self._first_flight_apex = float(props.apex[0])
-                self._in_first_flight = True
+            vz = float(props.velocity[0, 2])
+            if intact and vz <= 0.0:
+                # particles bounced off the wall while the centre of mass still moves towards it:
+                # not a lift-off; the next loss of contact is looked at afresh
+                if self._rejected_lift_off is None:
+                    self._rejected_lift_off = (
+                        f"never lifted off: when it first lost contact with the wall (t = {self._time:.4g} s) its "
+                        f"centre of mass moved towards the wall (v_z/V = {vz / self.impact_speed:.3g}): a bounce "
+                        f"of particles, not a flight")
+            else:
+                self._lift_off_time = self._time
+                if intact:
+                    self._cor = vz / self.impact_speed
+                    self._first_flight_apex = float(props.apex[0])
+                    self._in_first_flight = True
         if largest_touching:
             if self._in_first_flight:
-                self._first_flight_end_time = self._time
+                lasted = self._time - self._lift_off_time
+                vz = self._cor * self.impact_speed
+                flight = 2.0 * vz / self.gravity
+                if lasted < min(0.5 * flight, self.settle_time_s):
+                    # back on the wall within a fraction of its ballistic time: a hop, not a flight
+                    if self._rejected_lift_off is None:
+                        self._rejected_lift_off = (
+                            f"never lifted off: it lost contact with the wall for {lasted:.3g} s, where a flight at "
+                            f"v_z = {vz:.3g} m/s (v_z/V = {self._cor:.3g}) lasts {flight:.3g} s: a vibration on "
+                            f"the wall, not a flight")
+                    self._lift_off_time = None
+                    self._cor = None
+                    self._first_flight_apex = None
+                else:
+                    self._first_flight_end_time = self._time
             self._in_first_flight = False
         if not active.all() and (intact or self._was_intact):
             self._left_domain = True

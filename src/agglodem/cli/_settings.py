@@ -18,7 +18,8 @@ def _floats(ctx, param, value):
 
 def _option(s):
     decls = [s.flag, *([s.short] if s.short else []), s.name]
-    kw = {"default": None, "required": s.required, "help": help_line(s)}
+    # a required setting may come from a --config file instead: the command checks it after merging
+    kw = {"default": None, "help": help_line(s) + (" Required (here or in --config)." if s.required else "")}
     if s.kind == "bool":
         decls[0] = f"{s.flag}/--no-{s.flag[2:]}"
     elif s.kind == "choice":

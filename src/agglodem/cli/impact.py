@@ -17,9 +17,12 @@ from ._settings import given, setting_options
 @click.option("--overwrite", is_flag=True, help="Replace a run already in the folder.")
 @click.option("--resume", is_flag=True, help="Continue the run in the folder from its checkpoint; a finished "
               "run goes on from its end state given a later --end-time or a larger --max-time (docs/model.md).")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None,
+              help="TOML file of settings: [material], [model] and [run] as in a study file, plus velocity_m_s "
+              "in [run]; flags override it (docs/options.md). A run folder's run.toml reruns that run.")
 @click.option("--figures/--no-figures", default=True, show_default=True, help="Draw the run's figures.")
 @report_errors
-def command(agglomerate, output, overwrite, resume, figures, **kwargs):
+def command(agglomerate, output, overwrite, resume, config_file, figures, **kwargs):
     """Drop a prepared agglomerate on the wall and classify what happens once it has settled.
 
     The run ends at steady state, or at the cap --max-time after the first contact, or at a
@@ -28,11 +31,18 @@ def command(agglomerate, output, overwrite, resume, figures, **kwargs):
     The material, wall and contact-model flags change the agglomerate's for this run (its
     surface energy stays the one it was prepared with); docs/options.md lists every setting.
     """
+    from ..errors import InputError
+    from ..settings.config_file import merge_given, read_impact_config
     from ..settings.resolve import contact_model, material
     from ..setups.impact import impact
 
-    settings = given(kwargs, "impact")
-    materials, models = given(kwargs, "material", "wall"), given(kwargs, "model")
+    flags = {"impact": given(kwargs, "impact"), "material": given(kwargs, "material"), "wall": given(kwargs, "wall"),
+             "model": given(kwargs, "model")}
+    values = merge_given(read_impact_config(config_file), flags) if config_file else flags
+    settings = values["impact"]
+    if "velocity" not in settings:
+        raise InputError("the impact speed is missing: give --velocity V [m/s] (or velocity_m_s in [run] of --config)")
+    materials, models = {**values["material"], **values["wall"]}, values["model"]
     base = None
     if materials or (models and "name" not in models):
         from ..setups.agglomerate import load_agglomerate

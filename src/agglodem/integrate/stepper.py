@@ -5,11 +5,10 @@ One step:
      take particles that left the domain out;
   2. if the displacements since the last build spread by more than the skin
      (see kick_drift), rebuild the list;
-  3. pair forces (prange over blocks of pairs): each pair writes its own force and
-     torques and updates its own history row, with half-step velocities (SPEC 5);
-  4. wall forces (prange over blocks of particles, per wall): the same for each
-     particle-wall contact;
-  5. gather and kick (prange over particles): sum the pair terms in the fixed order
+  3. contact forces (one prange over blocks of pairs, then blocks of particles per
+     wall): each pair or particle-wall contact writes its own force and torques and
+     updates its own history row, with half-step velocities (SPEC 5);
+  4. gather and kick (prange over particles): sum the pair terms in the fixed order
      of the CSR index, add the wall terms and body forces, v += dt/2 a.
 Pair and wall contacts run the one contact-model composition, physics/contact/compose.py.
 No atomics and a fixed summation order: results do not depend on the thread count.
@@ -28,7 +27,8 @@ from ..physics.contact.compose import (BLOCK, CALLER_A, CALLER_B, FORCE_X, FORCE
                                        TANGENTIAL_Y, TANGENTIAL_Z, begin_contact, contact_constants, evaluate_block,
                                        lever_arm, normal_state, stage_contact, velocity_arm, wall_lever_arm)
 from ..physics.contact.normal import jkr_root
-from ..physics.walls import wall_parameters_of
+from ..physics.materials import ContactParameters
+from ..physics.walls import WallTable, wall_parameters_of
 from ..physics.contact.history import BONDED
 
 STATUS_DONE = 0
@@ -227,136 +227,175 @@ def _no_force(p, terms):
         terms[p, c] = 0.0
 
 
-@njit(**PJIT)
-def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                terms, dt, params, flags, consts):
-    """Every listed pair writes its row of `terms`: force on i, torques on i and j [N, N m] (SPEC 1, 3-5).
+@njit(**INLINE)
+def _stage_pairs(b, stage, rows, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                 terms, params, flags, consts):
+    """Stage the pairs in contact of block b (pairs b BLOCK .. (b + 1) BLOCK - 1): (m staged, all adhesive).
 
-    Pairs are taken in blocks (prange over blocks): the geometry, bond bookkeeping
-    and history of each pair in contact are staged, `evaluate_block` runs the
-    contact model on the block (physics/contact/compose.py), and the forces become
-    the pair's terms. Updates the history rows; zeros for pairs out of contact.
+    Geometry, bond bookkeeping and history of each pair in contact go to `stage`
+    (physics/contact/compose.py); pairs out of contact get zero terms here.
     """
     n_pairs = pair_i.shape[0]
-    for b in prange((n_pairs + BLOCK - 1) // BLOCK):
-        stage = np.empty((N_STAGE, BLOCK))
-        rows = np.empty(BLOCK, dtype=np.int64)
-        m = 0
-        adhesive = True  # every contact of the block: the vectorised JKR pass
-        for p in range(b * BLOCK, min((b + 1) * BLOCK, n_pairs)):
-            i = pair_i[p]
-            j = pair_j[p]
-            if not (active[i] and active[j]):
-                # A particle that left the domain exerts no force; its bonds are frozen, not
-                # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
-                _no_force(p, terms)
-                continue
-            dx, dy, dz, dist, overlap = pair_separation(i, j, positions, radii)
-            if hi[p, BONDED] == 0 and overlap < 0.0:
-                _no_force(p, terms)  # no contact, no history
-                continue
-            r_red, m_red, p_c, a0, brk, mxt = pair_constants(i, j, radii, masses, params, flags, consts)
-            in_contact, formed = begin_contact(hf, hi, p, overlap, p_c, brk, flags)
-            if not in_contact:
-                _no_force(p, terms)
-                continue
-            inv = 1.0 / dist
-            nx, ny, nz = dx * inv, dy * inv, dz * inv
-            li = lever_arm(radii[i], overlap, flags.torque_arm)
-            lj = lever_arm(radii[j], overlap, flags.torque_arm)
-            vcx, vcy, vcz = contact_velocity(i, j, nx, ny, nz, velocity_arm(radii[i], overlap, flags.torque_arm),
-                                             velocity_arm(radii[j], overlap, flags.torque_arm), velocities, omegas)
-            stage[CALLER_A, m] = li
-            stage[CALLER_B, m] = lj
-            adhesive = adhesive and p_c > 0.0
-            m = stage_contact(stage, rows, m, p, overlap, nx, ny, nz, vcx, vcy, vcz, formed, r_red, m_red, p_c,
-                              a0, mxt, hf, hi)
-        evaluate_block(stage, rows, m, adhesive, hf, hi, dt, params, flags)
-        for k in range(m):
-            p = rows[k]
-            nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
-            tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
-            # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
-            cx = ny * tz - nz * ty
-            cy = nz * tx - nx * tz
-            cz = nx * ty - ny * tx
-            li, lj = stage[CALLER_A, k], stage[CALLER_B, k]
-            terms[p, FORCE] = stage[FORCE_X, k]
-            terms[p, FORCE + 1] = stage[FORCE_Y, k]
-            terms[p, FORCE + 2] = stage[FORCE_Z, k]
-            terms[p, TORQUE_I] = li * cx
-            terms[p, TORQUE_I + 1] = li * cy
-            terms[p, TORQUE_I + 2] = li * cz
-            terms[p, TORQUE_J] = lj * cx
-            terms[p, TORQUE_J + 1] = lj * cy
-            terms[p, TORQUE_J + 2] = lj * cz
+    m = 0
+    adhesive = True  # every contact of the block: the vectorised JKR pass
+    for p in range(b * BLOCK, min((b + 1) * BLOCK, n_pairs)):
+        i = pair_i[p]
+        j = pair_j[p]
+        if not (active[i] and active[j]):
+            # A particle that left the domain exerts no force; its bonds are frozen, not
+            # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
+            _no_force(p, terms)
+            continue
+        dx, dy, dz, dist, overlap = pair_separation(i, j, positions, radii)
+        if hi[p, BONDED] == 0 and overlap < 0.0:
+            _no_force(p, terms)  # no contact, no history
+            continue
+        r_red, m_red, p_c, a0, brk, mxt = pair_constants(i, j, radii, masses, params, flags, consts)
+        in_contact, formed = begin_contact(hf, hi, p, overlap, p_c, brk, flags)
+        if not in_contact:
+            _no_force(p, terms)
+            continue
+        inv = 1.0 / dist
+        nx, ny, nz = dx * inv, dy * inv, dz * inv
+        li = lever_arm(radii[i], overlap, flags.torque_arm)
+        lj = lever_arm(radii[j], overlap, flags.torque_arm)
+        vcx, vcy, vcz = contact_velocity(i, j, nx, ny, nz, velocity_arm(radii[i], overlap, flags.torque_arm),
+                                         velocity_arm(radii[j], overlap, flags.torque_arm), velocities, omegas)
+        stage[CALLER_A, m] = li
+        stage[CALLER_B, m] = lj
+        adhesive = adhesive and p_c > 0.0
+        m = stage_contact(stage, rows, m, p, overlap, nx, ny, nz, vcx, vcy, vcz, formed, r_red, m_red, p_c,
+                          a0, mxt, hf, hi)
+    return m, adhesive
 
 
-@njit(**PJIT)
-def wall_forces(positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi, wall_terms, dt,
-                flags):
-    """Every (wall, particle) contact writes its row w n + i of `wall_terms` (SPEC 1, 3-5).
+@njit(**INLINE)
+def _pair_terms(stage, rows, m, terms):
+    """The evaluated block's forces become its pairs' terms: force on i, torques on i and j."""
+    for k in range(m):
+        p = rows[k]
+        nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
+        tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
+        # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
+        cx = ny * tz - nz * ty
+        cy = nz * tx - nx * tz
+        cz = nx * ty - ny * tx
+        li, lj = stage[CALLER_A, k], stage[CALLER_B, k]
+        terms[p, FORCE] = stage[FORCE_X, k]
+        terms[p, FORCE + 1] = stage[FORCE_Y, k]
+        terms[p, FORCE + 2] = stage[FORCE_Z, k]
+        terms[p, TORQUE_I] = li * cx
+        terms[p, TORQUE_I + 1] = li * cy
+        terms[p, TORQUE_I + 2] = li * cz
+        terms[p, TORQUE_J] = lj * cx
+        terms[p, TORQUE_J + 1] = lj * cy
+        terms[p, TORQUE_J + 2] = lj * cz
+
+
+@njit(**INLINE)
+def _stage_wall(b, stage, rows, positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi,
+                wall_terms, params, flags):
+    """Stage the contacts of wall block b (wall w = b // n_blocks, a block of particles): (m staged, all adhesive).
 
     A wall is a plane: a point p_w on it, its unit normal n_w (into the free
-    half-space) and its contact parameters (`walls`, a `WallTable`). A particle
-    touches it where alpha = R_i - (x_i - p_w) . n_w >= 0, or while bonded to it;
-    the contact normal from the particle to the wall is -n_w, R* = R_i, m* = m_i.
-    The same composition as the pair loop's (`evaluate_block`), a block of
-    particles at a time.
+    half-space) and its contact parameters `params` (`walls`, a `WallTable`). A
+    particle touches it where alpha = R_i - (x_i - p_w) . n_w >= 0, or while bonded
+    to it; the contact normal from the particle to the wall is -n_w, R* = R_i,
+    m* = m_i. Contact (wall w, particle i) owns row w n + i of `wall_terms` and of
+    the wall history.
     """
     n = positions.shape[0]
     n_blocks = (n + BLOCK - 1) // BLOCK
-    for b in prange(walls.point.shape[0] * n_blocks):
-        w = b // n_blocks
-        params = wall_parameters_of(walls, w)
-        px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
-        nx, ny, nz = -walls.normal[w, 0], -walls.normal[w, 1], -walls.normal[w, 2]
+    w = b // n_blocks
+    px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
+    nx, ny, nz = -walls.normal[w, 0], -walls.normal[w, 1], -walls.normal[w, 2]
+    m = 0
+    adhesive = True
+    start = (b - w * n_blocks) * BLOCK
+    for i in range(start, min(start + BLOCK, n)):
+        row = w * n + i
+        wall_terms[row, WALL_TOUCHED] = 0.0
+        if not active[i]:
+            continue
+        # alpha = R - d, d the distance of the centre from the plane (along n_w = -n)
+        overlap = radii[i] + ((positions[i, 0] - px) * nx + (positions[i, 1] - py) * ny
+                              + (positions[i, 2] - pz) * nz)
+        if not (overlap >= 0.0 or wall_hi[row, BONDED] != 0):
+            continue
+        wall_terms[row, WALL_TOUCHED] = 1.0
+        p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], 0.0, radii[i],
+                                              params.effective_modulus, flags)
+        in_contact, formed = begin_contact(wall_hf, wall_hi, row, overlap, p_c, brk, flags)
+        if not in_contact:
+            for c in range(WALL_TOUCHED):
+                wall_terms[row, c] = 0.0
+            continue
+        li = wall_lever_arm(radii[i], overlap, flags.torque_arm)
+        lv = velocity_arm(radii[i], overlap, flags.torque_arm)
+        # v_c = v_i + l_i w_i x n: the wall is at rest
+        wx, wy, wz = lv * omegas[i, 0], lv * omegas[i, 1], lv * omegas[i, 2]
+        vcx = velocities[i, 0] + (wy * nz - wz * ny)
+        vcy = velocities[i, 1] + (wz * nx - wx * nz)
+        vcz = velocities[i, 2] + (wx * ny - wy * nx)
+        stage[CALLER_A, m] = li
+        adhesive = adhesive and p_c > 0.0
+        m = stage_contact(stage, rows, m, row, overlap, nx, ny, nz, vcx, vcy, vcz, formed, radii[i], masses[i],
+                          p_c, a0, mxt, wall_hf, wall_hi)
+    return m, adhesive
+
+
+@njit(**INLINE)
+def _wall_terms(stage, rows, m, wall_terms):
+    """The evaluated block's forces become its wall contacts' terms: force on the particle, torque on it."""
+    for k in range(m):
+        row = rows[k]
+        nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
+        tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
+        li = stage[CALLER_A, k]
+        wall_terms[row, WALL_FORCE] = stage[FORCE_X, k]
+        wall_terms[row, WALL_FORCE + 1] = stage[FORCE_Y, k]
+        wall_terms[row, WALL_FORCE + 2] = stage[FORCE_Z, k]
+        # M = l_i n x F_t
+        wall_terms[row, WALL_TORQUE] = li * (ny * tz - nz * ty)
+        wall_terms[row, WALL_TORQUE + 1] = li * (nz * tx - nx * tz)
+        wall_terms[row, WALL_TORQUE + 2] = li * (nx * ty - ny * tx)
+
+
+@njit(**PJIT)
+def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
+                   walls, wall_hf, wall_hi, wall_terms, dt, params, flags, consts):
+    """Every contact writes its terms: each listed pair its row of `terms` (force on i, torques on
+    i and j [N, N m]), each (wall w, particle i) its row w n + i of `wall_terms` (SPEC 1, 3-5).
+
+    One prange over the blocks of BLOCK pairs, then the blocks of BLOCK particles of
+    each wall: a block is staged (`_stage_pairs`, `_stage_wall`), the contact model
+    runs on it (`evaluate_block`, physics/contact/compose.py: the one composition,
+    compiled once for both kinds), and its forces become terms. Updates the history
+    rows. Every block writes only its own rows, so the split between threads changes
+    no bit; one parallel region for pairs and walls is one fork-join a step fewer than
+    two (docs/performance.md, round 10).
+    """
+    n_pair = (pair_i.shape[0] + BLOCK - 1) // BLOCK
+    n_wall = walls.point.shape[0] * ((positions.shape[0] + BLOCK - 1) // BLOCK)
+    n_blocks = (positions.shape[0] + BLOCK - 1) // BLOCK
+    for b in prange(n_pair + n_wall):
         stage = np.empty((N_STAGE, BLOCK))
         rows = np.empty(BLOCK, dtype=np.int64)
-        m = 0
-        adhesive = True
-        start = (b - w * n_blocks) * BLOCK
-        for i in range(start, min(start + BLOCK, n)):
-            row = w * n + i
-            wall_terms[row, WALL_TOUCHED] = 0.0
-            if not active[i]:
-                continue
-            # alpha = R - d, d the distance of the centre from the plane (along n_w = -n)
-            overlap = radii[i] + ((positions[i, 0] - px) * nx + (positions[i, 1] - py) * ny
-                                  + (positions[i, 2] - pz) * nz)
-            if not (overlap >= 0.0 or wall_hi[row, BONDED] != 0):
-                continue
-            wall_terms[row, WALL_TOUCHED] = 1.0
-            p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], 0.0, radii[i],
-                                                  params.effective_modulus, flags)
-            in_contact, formed = begin_contact(wall_hf, wall_hi, row, overlap, p_c, brk, flags)
-            if not in_contact:
-                for c in range(WALL_TOUCHED):
-                    wall_terms[row, c] = 0.0
-                continue
-            li = wall_lever_arm(radii[i], overlap, flags.torque_arm)
-            lv = velocity_arm(radii[i], overlap, flags.torque_arm)
-            # v_c = v_i + l_i w_i x n: the wall is at rest
-            wx, wy, wz = lv * omegas[i, 0], lv * omegas[i, 1], lv * omegas[i, 2]
-            vcx = velocities[i, 0] + (wy * nz - wz * ny)
-            vcy = velocities[i, 1] + (wz * nx - wx * nz)
-            vcz = velocities[i, 2] + (wx * ny - wy * nx)
-            stage[CALLER_A, m] = li
-            adhesive = adhesive and p_c > 0.0
-            m = stage_contact(stage, rows, m, row, overlap, nx, ny, nz, vcx, vcy, vcz, formed, radii[i], masses[i],
-                              p_c, a0, mxt, wall_hf, wall_hi)
-        evaluate_block(stage, rows, m, adhesive, wall_hf, wall_hi, dt, params, flags)
-        for k in range(m):
-            row = rows[k]
-            tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
-            li = stage[CALLER_A, k]
-            wall_terms[row, WALL_FORCE] = stage[FORCE_X, k]
-            wall_terms[row, WALL_FORCE + 1] = stage[FORCE_Y, k]
-            wall_terms[row, WALL_FORCE + 2] = stage[FORCE_Z, k]
-            # M = l_i n x F_t
-            wall_terms[row, WALL_TORQUE] = li * (ny * tz - nz * ty)
-            wall_terms[row, WALL_TORQUE + 1] = li * (nz * tx - nx * tz)
-            wall_terms[row, WALL_TORQUE + 2] = li * (nx * ty - ny * tx)
+        if b < n_pair:
+            m, adhesive = _stage_pairs(b, stage, rows, positions, velocities, omegas, radii, masses, active,
+                                       pair_i, pair_j, hf, hi, terms, params, flags, consts)
+            block_params, block_hf, block_hi = params, hf, hi
+        else:
+            block_params = wall_parameters_of(walls, (b - n_pair) // n_blocks)
+            m, adhesive = _stage_wall(b - n_pair, stage, rows, positions, velocities, omegas, radii, masses,
+                                      active, walls, wall_hf, wall_hi, wall_terms, block_params, flags)
+            block_hf, block_hi = wall_hf, wall_hi
+        # one call site: the composition is compiled once, for pairs and walls alike
+        evaluate_block(stage, rows, m, adhesive, block_hf, block_hi, dt, block_params, flags)
+        if b < n_pair:
+            _pair_terms(stage, rows, m, terms)
+        else:
+            _wall_terms(stage, rows, m, wall_terms)
 
 
 @njit(**PJIT)
@@ -497,17 +536,23 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
             n_rebuilds += 1
             if pair_i.shape[0] > terms.shape[0]:
                 terms = _term_table(pair_i.shape[0])
-        pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                    terms, dt, pair_params, flags, consts)
-        if wall_terms.shape[0] > 0:
-            wall_forces(positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi, wall_terms,
-                        dt, flags)
+        contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
+                       walls, wall_hf, wall_hi, wall_terms, dt, pair_params, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
                           csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, True)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
                     n_rebuilds, dropped)
     return (STATUS_DONE, n_steps, 0, pair_i, pair_j, hf, hi, csr_start, csr_entries, n_rebuilds, dropped)
+
+
+def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
+                terms, dt, params, flags, consts):
+    """The pair contacts alone (`contact_forces` with no wall): for tests and benchmarks of the pair loop."""
+    walls = WallTable(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, len(ContactParameters._fields))))
+    contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
+                   walls, np.zeros((0, hf.shape[1])), np.zeros((0, hi.shape[1]), dtype=hi.dtype),
+                   np.zeros((0, N_WALL_TERMS)), dt, params, flags, consts)
 
 
 def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
@@ -523,11 +568,8 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
     n_pairs = pair_i.shape[0]
     terms = np.zeros((n_pairs, N_PAIR_TERMS))
     wall_terms = np.zeros((walls.point.shape[0] * positions.shape[0], N_WALL_TERMS))
-    pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                terms, 0.0, pair_params, flags, consts)
-    if wall_terms.shape[0] > 0:
-        wall_forces(positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi, wall_terms, 0.0,
-                    flags)
+    contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
+                   walls, wall_hf, wall_hi, wall_terms, 0.0, pair_params, flags, consts)
     bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
                       csr_start, csr_entries, terms, wall_terms, wall_force, 0.0, body, False)
     return bad, terms[:, FORCE:FORCE + 3].copy()

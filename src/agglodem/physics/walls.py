@@ -2,7 +2,7 @@
 
 `PlaneWall` is what a user sets; `wall_table` turns a list of them into the
 arrays the wall loop reads (`WallTable`), one row per wall. The loop itself
-(integrate/stepper.py, `wall_forces`) knows nothing of a wall's orientation, so
+(integrate/stepper.py, `contact_forces`) knows nothing of a wall's orientation, so
 an oblique impact, a tilted wall or several walls need no change there.
 """
 

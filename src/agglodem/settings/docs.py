@@ -20,6 +20,14 @@ as keyword fields of `Material`, `ContactModel` / `ContactOptions`, `Preparation
 names the setting, the range and the unit. The contact model is described in docs/model.md, the
 preparation in docs/preparation.md, the study file in docs/study.md.
 
+A **config file** for one impact (`agglodem impact AGGLOMERATE --config run.toml --output DIR`) has
+the study file's `[material]`, `[model]` and `[run]` tables with the same keys, and in `[run]` also
+the settings a study sets otherwise: `velocity_m_s`, `rotation_seed`, `end_time_s`,
+`checkpoint_interval_s`, `threads`. Flags given beside `--config` override the file key by key.
+Every run folder holds `run.toml`, the settings the run resolved to; `--config DIR/run.toml` runs
+it again, bit for bit. `agglodem config defaults` prints every setting in this form, with its
+unit, allowed values and default (settings the run derives when omitted are commented out).
+
 This file is written by `python -m agglodem.settings.docs > docs/options.md`; do not edit it.
 """
 
@@ -105,6 +113,48 @@ def options_markdown() -> str:
             lines += _laws()
         lines.append("")
     return "\n".join(lines)
+
+
+def defaults_toml() -> str:
+    """`agglodem config defaults`: every setting as commented TOML, by table, with its unit,
+    allowed values and default; a setting without a default (derived by the run) is commented
+    out. The [material], [model] and [run] tables are an impact config file (`--config`)."""
+    from .toml_text import _toml_value
+
+    lines = ["# agglodem settings: key = default  # [unit] allowed; meaning (docs/options.md)",
+             "# [material], [model] and [run] make a config file for `agglodem impact --config`",
+             "# a study file has the same tables, less the [run] keys marked config file only (docs/study.md).", ""]
+    tables = {}
+    for group in GROUPS:
+        for s in by_group(group):
+            tables.setdefault(s.table, []).append(s)
+    cli_only = []
+    for table, settings in tables.items():
+        lines.append(f"[{table}]")
+        for s in settings:
+            if s.toml is None:
+                if table != "run":
+                    cli_only.append(s)
+                    continue
+                from .config_file import config_key  # a config file's own [run] keys
+
+                s_key, note_extra = config_key(s), " (config file only; a study sets it otherwise)"
+            else:
+                s_key, note_extra = s.toml, ""
+            unit = f"[{s.unit}] " if s.unit else ""
+            note = (f"{unit}{s.allowed()}; {s.doc}" + (f"; not given: {s.unset}" if s.unset else "")
+                    + note_extra)
+            if s.default is None or s.required or s.unset:  # not given means something of its own
+                lines.append(f"# {s_key} =  # {note}")
+            else:
+                value = list(s.default) if isinstance(s.default, tuple) else s.default
+                lines.append(f"{s_key} = {_toml_value(value)}  # {note}")
+        lines.append("")
+    lines.append("# set on the command line (or, for a study, by its axes and [agglomerate]), not in these tables:")
+    for s in cli_only:
+        unit = f" [{s.unit}]" if s.unit else ""
+        lines.append(f"#   {s.flag or s.name}{unit}: {s.doc}")
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -7,6 +7,8 @@ or a fixed end time, samples the measurements of SPEC 9 at a fixed interval,
 classifies the regime (SPEC 10) and writes a run folder:
 
   config.json      resolved settings, material, contact options, agglomerate source
+  run.toml         the same settings as a config file: `agglodem impact AGGLOMERATE
+                   --config run.toml` runs it again (docs/options.md)
   summary.json     the result (written last: its presence marks a finished run)
   timeseries.h5    the sampled measurements, one dataset per quantity with units
   fragments.csv    the final fragment table
@@ -338,7 +340,7 @@ class ImpactRun:
                              f"it or --resume to continue it")
         if markers and overwrite:
             for p in ("summary.json", "checkpoint.h5", "checkpoint.h5.prev", "end_state.h5", "config.json",
-                      "timeseries.h5", "fragments.csv"):
+                      "run.toml", "timeseries.h5", "fragments.csv"):
                 (out / p).unlink(missing_ok=True)
             snaps = out / "snapshots"
             if snaps.is_dir():
@@ -351,7 +353,19 @@ class ImpactRun:
         if resume and (out / "config.json").exists():
             self.check_same_run()
         else:
-            atomic_write_json(out / "config.json", self.config)
+            self.write_config()
+
+    def write_config(self):
+        """config.json, and run.toml: the settings as a config file that reruns this run."""
+        from ..io.atomic import atomic_write_text
+        from ..settings.config_file import impact_config_text
+
+        atomic_write_json(self.output / "config.json", self.config)
+        source = self.config["agglomerate"]["path"] or "an agglomerate given in Python"
+        atomic_write_text(self.output / "run.toml", impact_config_text(
+            self.settings.velocity, self.settings.to_dict(), self.material, self.model,
+            header=f"agglodem {__version__}: the settings of this run; agglodem impact {source} --config run.toml "
+                   f"--output NEW_FOLDER runs it again"))
 
     def check_same_run(self):
         """Refuse to resume a folder whose run had another agglomerate or other settings, naming them.
@@ -416,7 +430,7 @@ class ImpactRun:
         self._restore(path)
         if self.continue_run() == "ended":
             return load_result(self.output)
-        atomic_write_json(self.output / "config.json", self.config)
+        self.write_config()
         return self.run(progress=progress)
 
     def write_checkpoint(self, path=None):
@@ -699,7 +713,7 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
         run.prepare_output(overwrite=overwrite, resume=resume)
         if resume:
             run.try_resume()
-            atomic_write_json(out / "config.json", run.config)
+            run.write_config()
     return run.run(progress=progress)
 
 

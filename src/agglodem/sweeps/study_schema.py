@@ -12,7 +12,6 @@ dataclasses a study loads into (`Study` and its sections, `Point`), the presets 
 from __future__ import annotations
 
 import copy
-import json
 import math
 import tomllib
 from dataclasses import asdict, dataclass, field
@@ -25,6 +24,7 @@ from ..physics.contact.model import ContactModel, ContactOptions
 from ..physics.materials import Material
 from ..settings.definitions import MAX_SURFACE_ENERGY, by_table
 from ..settings.resolve import contact_model
+from ..settings.toml_text import dumps_toml
 
 REGIMES = ("rebound", "vibration", "fragmentation", "pancaking", "shattering")
 MASTER_CURVE_MODELS = ("weibull", "power_law")
@@ -582,42 +582,3 @@ def load_study(path=None, *, preset=None) -> Study:
 # --- TOML writing (tomllib only reads) ------------------------------------------------------------
 
 
-def _toml_value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise InputError(f"cannot write {v!r} to TOML")
-
-
-def dumps_toml(tables: dict, header: str = "") -> str:
-    """TOML text of {section: {key: scalar | list | {subtable}}} or {section: [tables]}."""
-    lines = [f"# {header}", ""] if header else []
-
-    def table(name, body):
-        sub = {k: v for k, v in body.items() if isinstance(v, dict)}
-        lines.append(f"[{name}]")
-        lines.extend(f"{k} = {_toml_value(v)}" for k, v in body.items() if not isinstance(v, dict))
-        lines.append("")
-        for k, v in sub.items():
-            table(f"{name}.{k}", v)
-
-    for name, body in tables.items():
-        if isinstance(body, list):
-            for item in body:
-                lines.append(f"[[{name}]]")
-                lines.extend(f"{k} = {_toml_value(v)}" for k, v in item.items())
-                lines.append("")
-        else:
-            table(name, body)
-    return "\n".join(lines)
