@@ -3,6 +3,7 @@
 import json
 import sys
 import types
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -204,3 +205,16 @@ def test_plot_command_says_when_study_plots_are_missing(tmp_path, monkeypatch):
     result = CliRunner().invoke(main, ["plot", str(tmp_path)])
     assert result.exit_code == 2
     assert "study plots are not available yet" in result.output
+
+
+def test_reproducibility_figure_shows_the_papers_gamma_when_it_was_repeated(tmp_path):
+    import pandas as pd
+
+    from agglodem.plotting.study import StudyData, reproducibility_figure
+
+    table = pd.read_csv(Path(__file__).parents[1] / "docs" / "regime-map" / "results.csv")
+    base = table[(table["surface_energy_j_m2"] == 0.02) & (table["velocity_m_s"] == 1.0)]
+    repeats = pd.concat([base.assign(rotation=r, point=f"{base['point'].iloc[0]}_r{r}") for r in (1, 2, 3)])
+    pd.concat([table, repeats]).to_csv(tmp_path / "results.csv", index=False)
+    titles = [ax.get_title() for ax in reproducibility_figure(StudyData(tmp_path)).axes if ax.get_title()]
+    assert titles and all(t.startswith("γ = 0.02 J/m²") for t in titles)  # not the gamma = 1 rebounds

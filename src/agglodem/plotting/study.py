@@ -11,7 +11,8 @@ each file under a temporary name that is then renamed:
                                 not finished yet are small grey crosses.
   reproducibility.png           Fig. 2: largest fragment size (primaries) for each rotation of the
                                 points run with more than one, N = number of fragments on each bar;
-                                one panel per point (rows gamma, columns V).
+                                one panel per V, at gamma = 0.02 J/m^2 as in the paper (else the
+                                repeated gamma with the most broken runs).
   restitution.png               Fig. 5: coefficient of restitution against V in the rebound regime,
                                 one series per gamma: mean over rotations, error bars their
                                 standard deviation, and a least-squares line per gamma.
@@ -199,7 +200,7 @@ def regime_map_figure(data):
     ax.set_yscale("log")
     ax.set_xlabel("surface energy γ [J/m²]")
     ax.set_ylabel("impact velocity V [m/s]")
-    ax.set_title(f"Post-impact regimes (Fig. 1) · {data.label()}", fontsize=10)
+    ax.set_title(f"Post-impact regimes (Fig. 1)\n{data.label()}", fontsize=10)
     ax.grid(True, which="major", alpha=0.3)
     _regime_legend(ax, regimes, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     fig.subplots_adjust(right=0.75)
@@ -207,6 +208,9 @@ def regime_map_figure(data):
 
 
 # --- Fig. 2 -------------------------------------------------------------------------------------
+
+#: The surface energy of the paper's Fig. 2 (largest fragment over orientations at V = 1, 3, 5 m/s).
+FIG2_SURFACE_ENERGY_J_M2 = 0.02
 
 
 def reproducibility_figure(data):
@@ -216,7 +220,11 @@ def reproducibility_figure(data):
         _empty(fig.add_subplot(), "no point was run with more than one rotation\n"
                                   "(add [[repeats]] with rotations > 1 to the study)")
         return fig
-    gammas = sorted({g for g, _ in cells})
+    # the paper's Fig. 2 is gamma = 0.02 J/m^2; else the repeated gamma with the most broken runs
+    gamma = _pick({g for g, _ in cells}, FIG2_SURFACE_ENERGY_J_M2, lambda g: sum(
+        int((rows["broken_off_fraction"] > 0).sum()) for (gg, _), rows in cells.items() if gg == g))
+    cells = {k: rows for k, rows in cells.items() if k[0] == gamma}
+    gammas = [gamma]
     velocities = sorted({v for _, v in cells})
     fig = Figure(figsize=(max(6.0, 3.0 * len(velocities) + 1.0), 2.8 * len(gammas) + 1.4))
     axes = fig.subplots(len(gammas), len(velocities), squeeze=False)
@@ -272,7 +280,7 @@ def restitution_figure(data):
                     label=f"fit: {intercept:.3f} {'-' if slope < 0 else '+'} {abs(slope):.3g} V")
     ax.set_xlabel("impact velocity V [m/s]")
     ax.set_ylabel("coefficient of restitution")
-    ax.set_title(f"Rebound: coefficient of restitution (Fig. 5) · {data.label()}", fontsize=10)
+    ax.set_title(f"Rebound: coefficient of restitution (Fig. 5)\n{data.label()}", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
@@ -311,7 +319,7 @@ def coordination_figure(data):
     ax.set_xticks(x, [f"{_g(g)}\n{r}" for g, r in zip(stats.index, stats["regime"])], fontsize=7)
     ax.set_xlabel("surface energy γ [J/m²] and regime")
     ax.set_ylabel("mean coordination number")
-    ax.set_title(f"Coordination number by regime, V = {_g(v0)} m/s (Fig. 7) · {data.label()}", fontsize=10)
+    ax.set_title(f"Coordination number by regime, V = {_g(v0)} m/s (Fig. 7)\n{data.label()}", fontsize=10)
     handles = [Line2D([], [], ls="", marker="s", color="#cccccc", markeredgecolor="black", label="before impact")]
     handles += [Line2D([], [], ls="", marker="s", color=_style(r)[1], label=f"after: {r}")
                 for r in REGIME_STYLE if r in set(stats["regime"])]
@@ -357,7 +365,7 @@ def _fragment_figure(data, fixed_column, preferred, series_column, value_column,
     ax.axhline(0.0, color="black", lw=0.5)
     ax.set_xlabel("fragment fraction (primaries in the fragment / N)")
     ax.set_ylabel(ylabel)
-    ax.set_title(f"{title}, {fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run · {data.label()}",
+    ax.set_title(f"{title}, {fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run\n{data.label()}",
                  fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
@@ -411,7 +419,7 @@ def damage_ratio_figure(data):
     ax.set_ylim(floor / 1.5, 1.5)
     ax.set_xlabel("Δ = ρ R^{5/3} E^{2/3} V² / γ^{5/3}".replace("^{5/3}", "⁵ᐟ³").replace("^{2/3}", "²ᐟ³"))
     ax.set_ylabel("damage ratio (broken / bonds at impact)")
-    ax.set_title(f"Damage ratio against Δ (Fig. 13) · {data.label()}", fontsize=10)
+    ax.set_title(f"Damage ratio against Δ (Fig. 13)\n{data.label()}", fontsize=10)
     handles = [Line2D([], [], ls="", marker=_style(r)[0], color=_style(r)[1],
                       markerfacecolor="none" if r in excluded else _style(r)[1],
                       label=r + (" (not fitted)" if r in excluded else "")) for r in REGIME_STYLE
