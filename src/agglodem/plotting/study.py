@@ -207,6 +207,10 @@ def regime_map_figure(data):
     return fig
 
 
+#: The master curves of `sweeps.master_curve.FORMULAS` as typeset in a legend.
+MASTER_CURVE_MATHTEXT = {"weibull": r"$D = 1 - \exp[-(\Delta/\Delta_0)^k]$", "power_law": r"$D = (\Delta/\Delta_0)^k$"}
+
+
 # --- Fig. 2 -------------------------------------------------------------------------------------
 
 #: The surface energy of the paper's Fig. 2 (largest fragment over orientations at V = 1, 3, 5 m/s).
@@ -338,38 +342,46 @@ def _broken(t):
 
 def _fragment_figure(data, fixed_column, preferred, series_column, value_column, ylabel, title, fixed_unit,
                      series_unit):
-    fig = Figure(figsize=(6.4, 4.4))
-    ax = fig.add_subplot()
+    """One panel per series (shared axes): the series' clouds of fragments lie over each other
+    when drawn on one axes (shattered runs put thousands of primaries at the same fraction)."""
     broken = _broken(data.table)
     if len(broken) == 0:
-        _empty(ax, "no point broke (no fragments to show)")
+        fig = Figure(figsize=(6.4, 4.4))
+        _empty(fig.add_subplot(), "no point broke (no fragments to show)")
         return fig
+
     def score(x):  # most points in the fragmentation regime, then most broken points
         rows = broken[broken[fixed_column] == x]
         return int((rows["regime"] == "fragmentation").sum()), len(rows)
 
     fixed = _pick(set(broken[fixed_column]), preferred, score)
     rows = broken[broken[fixed_column] == fixed].sort_values(series_column)
-    drawn = 0
-    for _, row in rows.iterrows():
-        frags = data.fragments(row)
-        if frags is None or len(frags) == 0:
-            continue
-        ax.scatter(frags["fragment_fraction"], frags[value_column], s=14, alpha=0.7,
-                   label=f"{series_unit[0]} = {_g(row[series_column])} {series_unit[1]} ({row['regime']})")
-        drawn += 1
-    if not drawn:
-        _empty(ax, "no fragments.csv in the point folders")
+    series = [(row, frags) for _, row in rows.iterrows()
+              if (frags := data.fragments(row)) is not None and len(frags) > 0]
+    if not series:
+        fig = Figure(figsize=(6.4, 4.4))
+        _empty(fig.add_subplot(), "no fragments.csv in the point folders")
         return fig
-    ax.set_xscale("log")
-    ax.axhline(0.0, color="black", lw=0.5)
-    ax.set_xlabel("fragment fraction (primaries in the fragment / N)")
-    ax.set_ylabel(ylabel)
-    ax.set_title(f"{title}, {fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run\n{data.label()}",
-                 fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    ncols = min(4, len(series))
+    nrows = math.ceil(len(series) / ncols)
+    fig = Figure(figsize=(3.2 * ncols + 0.6, 2.6 * nrows + 1.0), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(series):
+            ax.set_axis_off()
+            continue
+        row, frags = series[k]
+        ax.scatter(frags["fragment_fraction"], frags[value_column], s=10, alpha=0.6, color=f"C{k % 10}")
+        ax.set_xscale("log")
+        ax.axhline(0.0, color="black", lw=0.5)
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"{series_unit[0]} = {_g(row[series_column])} {series_unit[1]} ({row['regime']}, "
+                     f"{len(frags)} fragments)", fontsize=8)
+        if k % ncols == 0:
+            ax.set_ylabel(ylabel)
+        if k // ncols == nrows - 1 or k + ncols >= len(series):
+            ax.set_xlabel("fragment fraction (primaries / N)")
+    fig.suptitle(f"{title}, {fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run\n{data.label()}", fontsize=10)
     return fig
 
 
@@ -413,11 +425,12 @@ def damage_ratio_figure(data):
         lo, hi = float(t["delta"].min()), float(t["delta"].max())
         d = np.logspace(math.log10(lo) - 0.3, math.log10(hi) + 0.3, 200)
         ax.plot(d, damage_model(d, mc["delta0"], mc["exponent_k"], mc["model"]), color="black", lw=1.2,
-                label=f"{mc['formula']}\nΔ0 = {mc['delta0']:.3g}, k = {mc['exponent_k']:.3g}")
+                label=f"{MASTER_CURVE_MATHTEXT.get(mc['model'], mc['formula'])}\n"
+                      f"$\\Delta_0$ = {mc['delta0']:.3g}, $k$ = {mc['exponent_k']:.3g}")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_ylim(floor / 1.5, 1.5)
-    ax.set_xlabel("Δ = ρ R^{5/3} E^{2/3} V² / γ^{5/3}".replace("^{5/3}", "⁵ᐟ³").replace("^{2/3}", "²ᐟ³"))
+    ax.set_xlabel(r"$\Delta = \rho R^{5/3} E^{2/3} V^2 / \gamma^{5/3}$")
     ax.set_ylabel("damage ratio (broken / bonds at impact)")
     ax.set_title(f"Damage ratio against Δ (Fig. 13)\n{data.label()}", fontsize=10)
     handles = [Line2D([], [], ls="", marker=_style(r)[0], color=_style(r)[1],
