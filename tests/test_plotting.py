@@ -218,3 +218,22 @@ def test_reproducibility_figure_shows_the_papers_gamma_when_it_was_repeated(tmp_
     pd.concat([table, repeats]).to_csv(tmp_path / "results.csv", index=False)
     titles = [ax.get_title() for ax in reproducibility_figure(StudyData(tmp_path)).axes if ax.get_title()]
     assert titles and all(t.startswith("γ = 0.02 J/m²") for t in titles)  # not the gamma = 1 rebounds
+
+
+def test_the_largest_fragments_coordination_is_drawn_only_while_it_is_a_body():
+    from agglodem.io.timeseries import TimeSeries
+    from agglodem.plotting.run import MIN_BODY_PRIMARIES, timeseries_figure
+
+    # a shattered run: the largest fragment goes from the whole agglomerate to a dimer and a primary in turn
+    largest = np.array([60, 60, 30, 2, 1, 2, 1, 2], dtype=float)
+    coordination_largest = np.array([4.1, 4.1, 3.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+    n = largest.size
+    columns = {"time_s": np.arange(n) * 1e-6, "n_active": np.full(n, 60.0), "largest_fragment_size": largest,
+               "coordination_number": np.linspace(4.1, 0.5, n), "coordination_number_largest": coordination_largest,
+               "primary_fraction": np.linspace(0, 0.9, n), "broken_off_fraction": 1 - largest / 60}
+    fig = timeseries_figure(TimeSeries(columns, {k: "" for k in columns}, {}), 0.0, "test")
+    ax_d = next(a for a in fig.axes if a.get_title().startswith("(d)"))
+    drawn = next(line for line in ax_d.get_lines() if line.get_label().startswith("largest fragment"))
+    y = np.asarray(drawn.get_ydata(), dtype=float)
+    body = largest >= MIN_BODY_PRIMARIES
+    assert np.array_equal(y[body], coordination_largest[body]) and np.isnan(y[~body]).all()
