@@ -200,3 +200,23 @@ def test_wall_force_is_the_reaction_of_the_wall_contacts(material):
     sim = Simulation([[0.0, 0.0, r]], [r], [[0.0, 0.0, 0.0]], material, dt=5e-9)
     sim.run(2e-5)
     assert sim.wall_force()[2] == pytest.approx(-sim.masses[0] * 9.81, rel=1e-3)
+
+
+@pytest.mark.parametrize("cached", [False, True, None])
+def test_a_run_with_a_progress_bar_says_once_when_it_compiles_the_engine(material, monkeypatch, capsys, cached):
+    import agglodem.simulation as simulation
+
+    monkeypatch.setattr(simulation, "engine_cached", lambda: cached)
+    monkeypatch.setattr(simulation, "_compile_notice_given", False)
+    x, r = touching_chain(3)
+    sim = Simulation(x, r, np.zeros((3, 3)), material.with_surface_energy(0.02), gravity=False, dt=1e-9)
+    sim.run_steps(2, progress=True)
+    sim.run_steps(2, progress=True)
+    said = capsys.readouterr().err.count("compiling the engine (first run only")
+    assert said == (1 if cached is False else 0)
+
+
+def test_engine_cached_reads_numbas_cache_index():
+    from agglodem.simulation import engine_cached
+
+    assert engine_cached() in (True, False)  # the numba release the project pins has these internals

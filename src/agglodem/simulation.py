@@ -6,6 +6,7 @@ Units: SI throughout (m, s, kg, N). The wall is the plane z = 0 (SPEC 1).
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 from dataclasses import dataclass
 
@@ -27,6 +28,35 @@ GRAVITY_M_S2 = 9.81
 CHUNK_STEPS = 2000
 #: Verlet skin in units of the smallest radius: halves the rebuilds of 0.1 for ~15 % more listed pairs.
 DEFAULT_SKIN_FRACTION = 0.2
+
+
+#: First compilation of the engine, measured (docs/performance.md): about 5 min of one core.
+FIRST_COMPILE_S = 300
+_compile_notice_given = False
+
+
+def engine_cached() -> bool | None:
+    """Whether numba's cache holds the engine's contact loop for this source: False means the
+    next run compiles the engine; None where numba's internals do not say. (Here and not in
+    `_kernel_cache`: a kernel's cache key covers the modules it imports, that one included.)"""
+    try:
+        from .integrate import stepper
+
+        return bool(stepper.contact_forces._cache._cache_file._load_index())
+    except Exception:  # internals of another numba release: say nothing rather than guess
+        return None
+
+
+def _say_if_compiling():
+    """Print once per process, before a run with a progress bar, that numba compiles the engine
+    when its cache does not hold it (a first run after installing or updating: minutes at 0 %)."""
+    global _compile_notice_given
+    if _compile_notice_given:
+        return
+    _compile_notice_given = True
+    if engine_cached() is False:
+        print(f"agglodem: compiling the engine (first run only, about {FIRST_COMPILE_S // 60} min; cached "
+              "afterwards)", file=sys.stderr, flush=True)
 
 
 class StabilityWarning(UserWarning):
@@ -271,6 +301,8 @@ class Simulation:
         bar = None
         if progress:
             from tqdm import tqdm
+
+            _say_if_compiling()
             bar = tqdm(total=n_steps, unit="step", desc="simulating", leave=False, dynamic_ncols=True)
         chunk = callback_steps or CHUNK_STEPS
         done = 0
