@@ -108,3 +108,18 @@ def test_without_a_velocity_the_impact_says_where_to_give_it(tmp_path, agglomera
     assert result.exit_code == 2
     assert "give --velocity V [m/s] (or velocity_m_s in [run] of --config)" in result.output
     assert not (tmp_path / "out").exists()
+
+
+def test_a_run_ending_at_a_snapshot_time_lists_each_time_once_in_its_pvd(tmp_path, agglomerate_file):
+    import re
+
+    import agglodem
+    from agglodem.setups.impact import contact_time_after_release
+
+    out = tmp_path / "out"
+    # a study's fixed end (time_after_contact): the end, 2 us after contact, is also the last snapshot time
+    agglodem.impact(agglomerate_file, 1.0, end_time=contact_time_after_release(1e-7, 1.0) + 2e-6,
+                    snapshot_times=(0.0, 1e-6, 2e-6), output=out, threads=1)
+    for kind in ("particles", "bonds"):
+        times = re.findall(r'timestep="([^"]+)"', (out / "snapshots" / f"{kind}.pvd").read_text())
+        assert len(times) == 3 and len(set(times)) == 3, times

@@ -640,7 +640,8 @@ class ImpactRun:
         }
         series = {k: np.array([r[k] for r in st.rows]) for k in TIMESERIES_COLUMNS}
         if self.output is not None:
-            self._snapshot()
+            if not st.snapshots_written or st.snapshots_written[-1][0] != sim.time:
+                self._snapshot()  # the end state, unless a listed snapshot time was the end (one per time)
             with TimeSeriesWriter(self.output / "timeseries.h5", TIMESERIES_COLUMNS,
                                   attrs={"velocity_m_s": s.velocity,
                                          "surface_energy_j_m2": float(self.agglomerate.surface_energy),
