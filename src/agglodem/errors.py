@@ -1,4 +1,4 @@
-"""Exceptions that tell the user what to change."""
+"""Exceptions that tell the user what to change, and the warning of a value outside its advised range."""
 
 
 class AgglodemError(Exception):
@@ -20,3 +20,9 @@ class NumericalInstabilityError(AgglodemError, FloatingPointError):
 
 class FileFormatError(AgglodemError, ValueError):
     """A file is not an agglodem file of a compatible version."""
+
+
+class SettingWarning(UserWarning):
+    """A value is allowed but outside the range agglodem is made for (a unit mix-up, or a case its
+    defaults do not fit); the message says which range and, where a unit was likely confused, which
+    value was likely meant."""

@@ -144,9 +144,17 @@ SETTINGS = (
           "resolves", 25.0, "(0, inf)"),
     _prep("check_interval", "s", "simulated time between convergence checks", 5e-6, "(0, inf)"),
     _prep("skin_fraction", "", "Verlet skin in units of the smallest radius", 0.5, "(0, inf)"),
+    Setting("diameter", "preparation", "m", "primary diameter 2R (`agglodem build --diameter`, the study's "
+            "[agglomerate]); refused where the preparation's time step, which grows with it, exceeds a stage's "
+            "time", 5e-6, range="(0, inf)", table="agglomerate", advised="[1e-7, 1e-3]",
+            advised_why="primaries of 0.1-1000 µm: the preparation's stage times are set for them",
+            mistaken_units=(("µm", 1e-6),)),
     # -- impact run (SPEC 8; the study file's [run]) --
-    _run("velocity", "m/s", "impact speed V, normal to the wall (a study axis)", None, "(0, inf)",
-         required=True, toml=None, short="-V"),
+    _run("velocity", "m/s", "impact speed V, normal to the wall (a study axis); refused above the speed that would "
+         "press a primary more than its radius into the wall (Hertz; 97 m/s for 5 µm primaries of the default "
+         "material)", None, "(0, inf)",
+         required=True, toml=None, short="-V", advised="[0.002, 5]", advised_why="the paper's impact speeds",
+         mistaken_units=(("cm/s", 1e-2), ("mm/s", 1e-3))),
     _run("rotation_seed", "", "seeded random rotation before impact; omitted: as prepared (a study derives it "
          "from [study] seed)", None, "[0, inf)", kind="int", optional=True, toml=None),
     _run("end_time", "s", "a fixed end: simulated time from release (the settling rules are then reported, not "

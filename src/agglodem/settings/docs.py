@@ -32,7 +32,7 @@ _NOTES = {
              "from the agglomerate's model at `agglodem impact`. The options of a law that is not chosen "
              "are refused (docs/model.md).",
     "preparation": "`agglodem build` takes these flags; in the study file they are in "
-                   "`[agglomerate.preparation]`.",
+                   "`[agglomerate.preparation]` (the diameter in `[agglomerate]`).",
     "impact": "`agglodem impact` takes these flags; in the study file they are in `[run]`.",
 }
 

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import math
 import numbers
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
-from ..errors import InputError
+from ..errors import InputError, SettingWarning
 
 #: Groups, in the order of docs/options.md, with their headings.
 GROUPS = {
@@ -75,6 +76,10 @@ class Range:
         return f"{'an integer ' if integer else ''}in {self}"
 
 
+#: How messages name an SI unit ("diameter is in metres").
+_SI_NAMES = {"m": "metres", "m/s": "metres per second", "s": "seconds", "Pa": "pascals"}
+
+
 def _number(x) -> str:
     return "inf" if math.isinf(x) else f"{x:g}"
 
@@ -93,7 +98,10 @@ class Setting:
     TOML table and key (toml "auto": name plus the unit suffix; None: not in the study file);
     flag: CLI option ("auto": --name-with-dashes; None: not on the CLI); short: its short
     form; note: said after the range in error messages; unset: what leaving it out means where
-    that is not the default (said in help texts and docs).
+    that is not the default (said in help texts and docs). advised: the range agglodem is made
+    for, e.g. "[0.002, 5]": a value outside it is allowed but warned about (`advise`), and
+    advised_why says why; mistaken_units: ((unit, factor to the SI unit), ...), units the number may
+    have been written in by mistake, e.g. (("um", 1e-6),): the messages then say "did you mean".
     """
 
     name: str
@@ -113,7 +121,11 @@ class Setting:
     short: str | None = None
     note: str = ""
     unset: str = ""
+    advised: str | None = None
+    advised_why: str = ""
+    mistaken_units: tuple = ()
     _range: Range | None = field(default=None, init=False, repr=False, compare=False)
+    _advised: Range | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.group not in GROUPS:
@@ -122,6 +134,8 @@ class Setting:
             raise ValueError(f"setting {self.name}: unknown kind {self.kind!r}")
         if self.range is not None:
             object.__setattr__(self, "_range", Range.parse(self.range))
+        if self.advised is not None:
+            object.__setattr__(self, "_advised", Range.parse(self.advised))
         if self.toml == _AUTO:
             suffix = UNIT_SUFFIXES.get(self.unit)
             object.__setattr__(self, "toml", f"{self.name}_{suffix}" if suffix else self.name)
@@ -146,7 +160,47 @@ class Setting:
             text = f"list, each in {text}" if text else "list"
         if self.kind == "int":
             text = f"integer in {text}" if text else "integer"
+        if self._advised is not None:
+            text += f"; warned outside {self._advised}"
         return text
+
+    # -- the advised range --
+    @property
+    def advised_range(self) -> Range | None:
+        """The advised range as a `Range` (None: none)."""
+        return self._advised
+
+    def unit_hint(self, value) -> str:
+        """ "did you mean 5e-06 m (5 um)?" where `value` is outside the advised range and would be
+        inside it in one of `mistaken_units`; "" otherwise."""
+        if self._advised is None or not isinstance(value, numbers.Real) or value in self._advised:
+            return ""
+        for unit, factor in self.mistaken_units:
+            if value * factor in self._advised:
+                return f"did you mean {value * factor:g} {self.unit} ({value:g} {unit})?"
+        return ""
+
+    def advise(self, value, label: str | None = None) -> None:
+        """Warn (`SettingWarning`) where an allowed value is outside the advised range."""
+        if self._advised is None or value is None:
+            return
+        values = value if self.kind == "floats" else (value,)
+        for v in values:
+            if isinstance(v, numbers.Real) and math.isfinite(v) and v not in self._advised:
+                warnings.warn(self.advice(v, label), SettingWarning, stacklevel=3)
+
+    def advice(self, value, label: str | None = None) -> str:
+        """The message of `advise` for one value outside the advised range."""
+        label = self.name if label is None else label
+        unit = f" {self.unit}" if self.unit else ""
+        why = f" ({self.advised_why})" if self.advised_why else ""
+        hint = self.unit_hint(value)
+        return (f"{label} = {value:g}{unit} is outside {self._advised}{unit}, the range agglodem is made "
+                f"for{why}" + (f"; {self.in_units()}: {hint}" if hint else ""))
+
+    def in_units(self) -> str:
+        """ "diameter is in metres", "velocity is in metres per second"."""
+        return f"{self.name} is in {_SI_NAMES.get(self.unit, self.unit)}"
 
     # -- checking --
     def check(self, value, label: str | None = None):
@@ -214,11 +268,14 @@ class Setting:
 
 
 def validate(obj, owner: str | None = None) -> None:
-    """Check every field of dataclass `obj` that a setting defines (InputError on the first bad one)."""
+    """Check every field of dataclass `obj` that a setting defines (InputError on the first bad one);
+    warn (`SettingWarning`) of a value outside its advised range."""
     from .definitions import by_owner
 
     for setting in by_owner(owner or type(obj).__name__):
         setting.check(getattr(obj, setting.name))
+    for setting in by_owner(owner or type(obj).__name__):
+        setting.advise(getattr(obj, setting.name))
 
 
 __all__ = ["GROUPS", "Range", "Setting", "validate"]
