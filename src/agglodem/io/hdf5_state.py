@@ -269,7 +269,11 @@ def _open(path, kind):
     expected = f"an agglodem '{kind}' file" if kind else "an agglodem file"
     if not h5py.is_hdf5(path):
         raise FileFormatError(f"{path} is not an HDF5 file; expected {expected}")
-    with h5py.File(path, "r") as f:
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FileFormatError(_incomplete(path, kind, exc)) from exc
+    with f:
         found_kind = _str_attr(f, "agglodem_kind")
         version = f.attrs.get("agglodem_format_version")
         if found_kind is None or version is None:
@@ -287,4 +291,21 @@ def _open(path, kind):
                 f"{_str_attr(f, 'agglodem_version')}); this agglodem {__version__} reads "
                 f"versions up to {FORMAT_VERSION}: upgrade agglodem to read it"
             )
-        yield f
+        try:
+            yield f
+        except OSError as exc:  # a dataset or attribute beyond where the file was cut
+            raise FileFormatError(_incomplete(path, kind, exc)) from exc
+
+
+#: What to do about a damaged file, by kind.
+_REMAKE = {"agglomerate": "rebuild it with `agglodem build` or copy it again",
+           "checkpoint": "continue from checkpoint.h5.prev (rename it) or rerun with --overwrite"}
+
+
+def _incomplete(path, kind, exc) -> str:
+    """One line: `path` is not a complete file of `kind` (HDF5's reason), and what to do."""
+    reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    inner = reason[reason.find("(") + 1:reason.rfind(")")] if "(" in reason and reason.endswith(")") else reason
+    what = f"{kind} file" if kind else "agglodem file"
+    return (f"{path} is not a complete {what} (HDF5: {inner}): it was cut short or damaged; "
+            f"{_REMAKE.get(kind, 'write it again')}")
