@@ -269,6 +269,9 @@ def fast_cli(monkeypatch):
             super().__init__(**{**FAST, **kwargs})
 
     monkeypatch.setattr(prep, "PreparationSettings", Fast)
+    # stages this short leave loose packings, which the CLI would not write (tests/test_cli_failures.py):
+    # these tests are of the files, so take them as holding together
+    monkeypatch.setattr(prep.Agglomerate, "holds_together", property(lambda self: True))
 
 
 def test_cli_builds_one_file_per_surface_energy_in_a_folder(tmp_path, fast_cli):

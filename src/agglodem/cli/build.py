@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from ..errors import AgglodemError, InputError
+from ._common import warnings_as_lines
 from ._settings import given, setting_options
 
 
@@ -48,29 +49,52 @@ def _line(label, m, wall):
               help="gamma [J/m^2] in [0, 10]; more values may follow (--surface-energy 1e-7 1e-5 0.02 1).")
 @click.argument("more_surface_energies", nargs=-1, type=float, metavar="[G ...]")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random insertion.")
-@click.option("--diameter", "diameter", type=float, default=5e-6, show_default=True,
-              help="Primary diameter 2R [m].")
 @click.option("--output", "-o", type=click.Path(), required=True,
               help="Agglomerate file (one gamma) or folder (one gamma_<G>.h5 per gamma).")
 @click.option("--overwrite", is_flag=True, help="Replace existing agglomerate files.")
 @setting_options("material", "wall", "model", "preparation")
 @click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
-def command(n_particles, surface_energy, more_surface_energies, seed, diameter, output, overwrite, threads, progress,
+def command(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress,
             **kwargs):
     """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G.
 
     Material, wall, contact-model and preparation settings are flags too (docs/options.md).
+    An agglomerate that does not hold together (the quiet check broke bonds) is not written,
+    and the command then ends with exit status 2.
     """
+    with warnings_as_lines():
+        _build(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress, kwargs)
+
+
+def _not_holding(agglomerate, diameter):
+    """Why an agglomerate does not hold together, and what to change, for the error line."""
+    quiet = next((s for s in reversed(agglomerate.log) if s.get("stage") == "quiet"), {})
+    unsettled = [s["stage"] for s in agglomerate.log if s.get("converged") is False]
+    why = (f"the quiet check broke {quiet.get('bond_breaks', '?')} bonds and left {quiet.get('fragments', '?')} "
+           "fragments" + (f"; the {' and '.join(unsettled)} did not converge" if unsettled else ""))
+    advice = "prepare it longer (--packing-max-time, --relax-max-time) or with a larger surface energy"
+    from ..settings.definitions import setting
+
+    advised = setting("diameter").advised_range
+    if diameter not in advised:
+        advice = (f"primaries of {diameter * 1e6:g} µm are outside {advised.low * 1e6:g}-{advised.high * 1e6:g} µm, "
+                  f"which the preparation's stage times are set for: use smaller primaries, or {advice}")
+    return f"gamma = {agglomerate.surface_energy:g} J/m^2 does not hold together ({why}): not written; {advice}"
+
+
+def _build(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress, kwargs):
     from ..settings.resolve import contact_model, material
     from ..setups.agglomerate import PreparationSettings, check_surface_energies, iter_family
 
     gammas = [*surface_energy, *more_surface_energies]
     start = time.perf_counter()
-    written = []
+    written, failed = [], []
     try:
         materials, models = given(kwargs, "material", "wall"), given(kwargs, "model")
-        settings = PreparationSettings(**given(kwargs, "preparation"))
+        preparation = given(kwargs, "preparation")
+        diameter = preparation.pop("diameter", 5e-6)
+        settings = PreparationSettings(**preparation)
         _, gammas = check_surface_energies(gammas)
         family = iter_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
                              material=material(materials), model=contact_model(models) if models else None,
@@ -81,12 +105,19 @@ def command(n_particles, surface_energy, more_surface_energies, seed, diameter, 
                 packing = next(s for s in agglomerate.log if s["stage"] == "packing")
                 click.echo(_line(f"packing (gamma = {settings.packing_surface_energy:g} J/m^2, after the pull)",
                                  agglomerate.packing, packing["wall_time_s"]))
+            wall = sum(s["wall_time_s"] for s in agglomerate.log if s["stage"] in ("ramp", "relaxation", "quiet"))
+            line = _line(f"gamma = {agglomerate.surface_energy:g} J/m^2", agglomerate.measures(), wall)
+            if agglomerate.surface_energy > 0 and not agglomerate.holds_together:
+                failed.append(_not_holding(agglomerate, diameter))
+                replaced = Path(path).exists()  # --overwrite was given: the earlier file is not this one
+                Path(path).unlink(missing_ok=True)
+                click.echo(f"{line}, DOES NOT hold together: not written"
+                           + (f" (the earlier {path} was removed)" if replaced else ""))
+                continue
             agglomerate.save(path)
             written.append(path)
-            wall = sum(s["wall_time_s"] for s in agglomerate.log if s["stage"] in ("ramp", "relaxation", "quiet"))
-            held = "holds together" if agglomerate.holds_together else "DOES NOT hold together"
-            click.echo(_line(f"gamma = {agglomerate.surface_energy:g} J/m^2", agglomerate.measures(), wall)
-                       + f", {held} -> {path}")
+            held = "holds together" if agglomerate.holds_together else "no adhesion: a loose packing"
+            click.echo(f"{line}, {held} -> {path}")
     except AgglodemError as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(2)
@@ -94,3 +125,7 @@ def command(n_particles, surface_energy, more_surface_energies, seed, diameter, 
         click.echo(f"interrupted: {len(written)} agglomerate file(s) written; unfinished ones were not", err=True)
         sys.exit(130)
     click.echo(f"total wall time {time.perf_counter() - start:.1f} s")
+    for message in failed:
+        click.echo(f"error: {message}", err=True)
+    if failed:
+        sys.exit(2)

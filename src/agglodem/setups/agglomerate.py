@@ -47,7 +47,7 @@ from ..physics.materials import (RAYLEIGH_TIME_DEFAULT_S, TABLE2_TIME_STEPS, Mat
                                 rayleigh_time)
 from ..simulation import Simulation
 from ..physics.contact.history import BONDED, BREAKS
-from ..settings.definitions import MAX_SURFACE_ENERGY
+from ..settings.definitions import MAX_SURFACE_ENERGY, setting
 from ..settings.schema import validate
 
 KIND = "agglomerate"
@@ -666,6 +666,33 @@ def check_surface_energies(surface_energy):
     return single, out
 
 
+#: Stages of the preparation whose length is a time [s]: (setting, stage), each must span a step.
+_TIMED_STAGES = (("packing_max_time", "packing"), ("relax_max_time", "relaxation"), ("quiet_time", "quiet check"))
+
+
+def check_preparation_steps(diameter, surface_energies, material, model, settings, label="diameter"):
+    """InputError where the preparation of primaries of `diameter` [m] cannot work: a stage
+    (packing_max_time, relax_max_time, quiet_time) shorter than the time step, which scales with the
+    primary size (the Rayleigh time), would not run at all. Where the diameter was likely written in
+    another unit the message says so first."""
+    radius = 0.5 * diameter
+    packing_dt = preparation_time_step(0.0, radius, material)
+    g_pack = _packing_gamma(settings, model)
+    member_dt = max(preparation_time_step(max(g_pack, g), radius, material, settings.min_steps_per_bond_period)
+                    for g in surface_energies)
+    short = [(name, stage, getattr(settings, name), dt) for (name, stage), dt
+             in zip(_TIMED_STAGES, (packing_dt, member_dt, member_dt)) if getattr(settings, name) < dt]
+    if not short:
+        return
+    hint = setting("diameter").unit_hint(diameter)
+    stages = ", ".join(f"{name} {t:g} s" for name, _, t, _ in short)
+    cause = (f"primaries of {diameter:g} m make the preparation's time step {max(dt for *_, dt in short):.3g} s, "
+             f"longer than {stages}: {'those stages' if len(short) > 1 else 'that stage'} would not run")
+    if hint:
+        raise InputError(f"{label} is in metres: {diameter:g} m; {hint} ({cause})")
+    raise InputError(f"{label} = {diameter:g} m cannot be prepared: {cause}; lengthen them or use smaller primaries")
+
+
 def _check_common(n_particles, diameter, seed, material, options, model, settings):
     if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)) or n_particles < 2:
         raise InputError(f"n_particles must be an integer >= 2, got {n_particles!r}")
@@ -696,6 +723,8 @@ def iter_family(surface_energies, *, n_particles=5000, diameter=5e-6, seed=0, ma
     if max(gammas) > 0 and not model.adhesive:
         raise InputError(f"the normal law {model.normal!r} has no adhesion: build with surface energy 0, or use "
                          f"the normal law 'jkr'")
+    check_preparation_steps(diameter, gammas, material, model, settings)
+    setting("diameter").advise(diameter)
     common = dict(seed=seed, material=material, model=model, settings=settings, progress=progress,
                   threads=threads)
 
