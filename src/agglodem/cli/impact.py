@@ -2,10 +2,13 @@
 and contact-model setting as a flag (docs/options.md)."""
 
 import json
+import sys
+from pathlib import Path
 
 import click
 
-from ._common import report_errors
+from ..errors import InputError
+from ._common import command_line, report_errors
 from ._settings import given, setting_options
 
 
@@ -29,8 +32,10 @@ def command(agglomerate, output, overwrite, resume, figures, **kwargs):
     surface energy stays the one it was prepared with); docs/options.md lists every setting.
     """
     from ..settings.resolve import contact_model, material
-    from ..setups.impact import impact
+    from ..setups.impact import RunInterrupted, impact
 
+    if overwrite and resume:
+        raise InputError("--overwrite replaces the run in the folder and --resume continues it: pick one")
     settings = given(kwargs, "impact")
     materials, models = given(kwargs, "material", "wall"), given(kwargs, "model")
     base = None
@@ -38,12 +43,27 @@ def command(agglomerate, output, overwrite, resume, figures, **kwargs):
         from ..setups.agglomerate import load_agglomerate
 
         base = load_agglomerate(agglomerate)
-    result = impact(
-        agglomerate, settings.pop("velocity"), output=output, overwrite=overwrite, resume=resume, progress=True,
-        material=material(materials, base.material) if materials else None,
-        model=contact_model(models, None if "name" in models else base.model) if models else None,
-        **settings,
-    )
+    try:
+        result = impact(
+            agglomerate, settings.pop("velocity"), output=output, overwrite=overwrite, resume=resume, progress=True,
+            material=material(materials, base.material) if materials else None,
+            model=contact_model(models, None if "name" in models else base.model) if models else None,
+            **settings,
+        )
+    except KeyboardInterrupt as exc:
+        again = command_line(click.get_current_context(), drop=("overwrite", "resume"), add=("--resume",))
+        if isinstance(exc, RunInterrupted):
+            click.echo(f"interrupted at t = {exc.time:.6g} s (step {exc.step}), checkpoint written to "
+                       f"{exc.output / 'checkpoint.h5'}; continue with: {again}", err=True)
+        elif (Path(output) / "checkpoint.h5").exists():
+            click.echo(f"interrupted; the last checkpoint is in {Path(output) / 'checkpoint.h5'}; continue with: "
+                       f"{again}", err=True)
+        elif (Path(output) / "config.json").exists():
+            click.echo(f"interrupted before the run's first checkpoint; start it again with: {again}", err=True)
+        else:
+            click.echo(f"interrupted before the run's first checkpoint; nothing was kept in {output}: rerun the "
+                       "same command", err=True)
+        sys.exit(130)
     if figures:
         try:
             from ..plotting.run import plot_run

@@ -22,11 +22,16 @@ Every file is written under a temporary name and renamed, so none is ever half-w
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import pickle
+import shutil
+import signal
+import threading
 import time as wallclock
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -45,7 +50,7 @@ from ..analysis.measures import (
 )
 from ..analysis.tracker import ImpactTracker
 from ..config import check_known_keys
-from ..errors import InputError
+from ..errors import AgglodemError, InputError, SettingWarning
 from ..io.atomic import atomic_path, atomic_write_json
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..io.hdf5_state import write_state
@@ -65,6 +70,7 @@ from ..settings.definitions import (
     SETTLE_MIN_SAMPLES,
     SETTLE_PERIODS,
 )
+from ..settings.definitions import setting
 from ..settings.schema import validate
 
 TIMESERIES_COLUMNS = {
@@ -135,6 +141,60 @@ class ImpactSettings:
         if "snapshot_times" in d:
             d["snapshot_times"] = tuple(d["snapshot_times"])
         return cls(**d)
+
+
+def wall_overlap_limit_speed(radius, material):
+    """V [m/s] at which Hertz's largest overlap of one primary of `radius` [m] hitting the wall
+    reaches its radius: (1/2) m V^2 = (8/15) E* R^(1/2) R^(5/2), E* the particle-wall modulus
+    (adhesion only adds to it). 97 m/s for 5 um primaries of paper Table 2; 0.094 R at 5 m/s."""
+    e_star = effective_modulus(material.youngs_modulus, material.poisson_ratio, material.wall_modulus,
+                               material.wall_poisson)
+    return math.sqrt(16.0 * e_star * radius**3 / (15.0 * particle_mass(radius, material.density)))
+
+
+def check_velocity(velocity, radius, material, label="velocity"):
+    """InputError where V [m/s] cannot work for primaries of `radius` [m] of `material`: above
+    `wall_overlap_limit_speed` a primary would be pressed more than its radius into the wall, far
+    outside what the contact laws describe. (ImpactSettings warns outside the advised range.)"""
+    limit = wall_overlap_limit_speed(radius, material)
+    if velocity > limit:
+        hint = setting("velocity").unit_hint(velocity)
+        raise InputError(
+            f"{label} = {velocity:g} m/s cannot work: primaries of {2e6 * radius:g} µm would be pressed more than "
+            f"their radius into the wall (Hertz), far outside what the contact laws describe; the limit for this "
+            f"material and size is {limit:.3g} m/s" + (f"; velocity is in metres per second: {hint}" if hint else ""))
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped an impact run at a checkpoint: `impact(..., resume=True)` continues it.
+
+    output: the run folder; time [s] and step where it stopped."""
+
+    def __init__(self, output, time, step):
+        super().__init__(f"interrupted at t = {time:.6g} s (step {step}); checkpoint {Path(output) / 'checkpoint.h5'}")
+        self.output, self.time, self.step = Path(output), time, step
+
+
+@contextlib.contextmanager
+def _deferred_interrupt(active):
+    """While active (and in the main thread, under Python's own SIGINT handler): the first Ctrl-C
+    sets the returned flag (the run stops at its next checkpoint), a second one interrupts at once."""
+    flag = []
+    if not (active and threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag:
+            raise KeyboardInterrupt
+        flag.append(True)
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def contact_time_after_release(gap, velocity, gravity=GRAVITY_M_S2):
@@ -249,6 +309,7 @@ class ImpactRun:
         self.wall = PlaneWall()
         self.output = None if output is None else Path(output)
         radius = float(np.min(agglomerate.radii))
+        check_velocity(settings.velocity, radius, self.material)
         self.dt = settings.dt if settings.dt is not None else default_time_step(
             settings.velocity, radius, self.material)
         self.contact_time = contact_time_after_release(settings.gap, settings.velocity)
@@ -337,8 +398,7 @@ class ImpactRun:
             raise InputError(f"{out} already holds a run ({', '.join(markers)}): pass --overwrite to replace "
                              f"it or --resume to continue it")
         if markers and overwrite:
-            for p in ("summary.json", "checkpoint.h5", "checkpoint.h5.prev", "end_state.h5", "config.json",
-                      "timeseries.h5", "fragments.csv"):
+            for p in RUN_FILES:
                 (out / p).unlink(missing_ok=True)
             snaps = out / "snapshots"
             if snaps.is_dir():
@@ -450,6 +510,16 @@ class ImpactRun:
                        desc=f"impact V={s.velocity:g} m/s")
         last_checkpoint = wallclock.monotonic()
         started = wallclock.monotonic() - st.wall_time_s
+        with _deferred_interrupt(self.checkpoint_path is not None) as interrupted:
+            self._loop(bar, started, last_checkpoint, interrupted)
+        st.wall_time_s = wallclock.monotonic() - started
+        if self.output is not None:
+            self.write_checkpoint(self.output / "end_state.h5")
+        return self._finish()
+
+    def _loop(self, bar, started, last_checkpoint, interrupted):
+        """The steps of `run`; a Ctrl-C (`interrupted`) stops it at a checkpoint (`RunInterrupted`)."""
+        sim, st, s = self.sim, self.state, self.settings
         try:
             while sim.step < self.total_steps and not st.stop_reason:
                 next_sample = (sim.step // self.sample_steps + 1) * self.sample_steps
@@ -473,17 +543,15 @@ class ImpactRun:
                 if bar is not None:
                     bar.update(sim.step - before)
                     bar.set_postfix_str(f"t={sim.time * 1e6:.2f} us")
-                if (self.checkpoint_path is not None and not st.stop_reason and sim.step < self.total_steps
-                        and wallclock.monotonic() - last_checkpoint >= s.checkpoint_interval):
+                going = self.checkpoint_path is not None and not st.stop_reason and sim.step < self.total_steps
+                if going and (interrupted or wallclock.monotonic() - last_checkpoint >= s.checkpoint_interval):
                     self.write_checkpoint()
                     last_checkpoint = wallclock.monotonic()
+                    if interrupted:
+                        raise RunInterrupted(self.output, sim.time, sim.step)
         finally:
             if bar is not None:
                 bar.close()
-        st.wall_time_s = wallclock.monotonic() - started
-        if self.output is not None:
-            self.write_checkpoint(self.output / "end_state.h5")
-        return self._finish()
 
     def _end_reason(self, decided, reason):
         """stop_reason of a run that the settling rules did not end."""
@@ -498,6 +566,12 @@ class ImpactRun:
         """One row of the SPEC 9 measurements, and the labels and bonds it used."""
         sim = self.sim
         n = sim.radii.shape[0]
+        if not sim.active.any():
+            s = self.settings
+            raise InputError(
+                f"every particle has left the domain (half width {s.domain_half_width:g} m, height "
+                f"{s.domain_height:g} m around the release point) by t = {sim.time:.3g} s at V = {s.velocity:g} m/s: "
+                "nothing is left to measure; enlarge --domain-half-width and --domain-height, or lower the velocity")
         bonds = sim.bonds()
         bi, bj = bonds["i"], bonds["j"]
         labels = fragment_labels(n, bi, bj)
@@ -684,23 +758,60 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
     A resume whose settings differ otherwise is refused, naming the settings. Returns an
     `ImpactResult`.
     """
+    if overwrite and resume:
+        raise InputError("overwrite (--overwrite) replaces the run in the folder and resume (--resume) continues "
+                         "it: pick one")
     path = None
     if isinstance(agglomerate, (str, Path)):
         from .agglomerate import load_agglomerate
 
         path = Path(agglomerate).resolve()
         agglomerate = load_agglomerate(path)
-    cfg = ImpactSettings(velocity=velocity, rotation_seed=rotation_seed, end_time=end_time, **settings)
+    with warnings.catch_warnings(record=True) as advice:  # said once the values are known to work
+        warnings.simplefilter("always", SettingWarning)
+        cfg = ImpactSettings(velocity=velocity, rotation_seed=rotation_seed, end_time=end_time, **settings)
     run = ImpactRun(agglomerate, cfg, output, agglomerate_path=path, model=model, material=material)
-    if output is not None:
-        out = Path(output)
-        if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():
-            return run.extend(progress=progress)
-        run.prepare_output(overwrite=overwrite, resume=resume)
+    for w in advice:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if output is None:
+        return run.run(progress=progress)
+    out = Path(output)
+    if resume and (out / "summary.json").exists() and not (out / "checkpoint.h5").exists():
+        return run.extend(progress=progress)
+    # a run that starts afresh and fails leaves the folder as it found it, so that it can be rerun
+    fresh = not (resume and any((out / p).exists() for p in ("checkpoint.h5", "config.json")))
+    existed = out.exists()
+    run.prepare_output(overwrite=overwrite, resume=resume)  # refuses a folder holding a run before writing
+    try:
         if resume:
             run.try_resume()
             atomic_write_json(out / "config.json", run.config)
-    return run.run(progress=progress)
+        return run.run(progress=progress)
+    except RunInterrupted:
+        raise
+    except (AgglodemError, KeyboardInterrupt) as exc:
+        if fresh and not (out / "checkpoint.h5").exists():
+            _remove_run(out, remove_folder=not existed)
+            if isinstance(exc, AgglodemError):
+                exc.args = (f"{exc} (nothing was kept in {out})",)
+        raise
+
+
+#: What a run writes in its folder (`prepare_output` clears these for --overwrite).
+RUN_FILES = ("summary.json", "checkpoint.h5", "checkpoint.h5.prev", "end_state.h5", "config.json", "timeseries.h5",
+             "fragments.csv")
+
+
+def _remove_run(out, *, remove_folder):
+    """Delete what a run wrote in `out` (the folder too where the run made it)."""
+    if remove_folder:
+        shutil.rmtree(out, ignore_errors=True)
+        return
+    for p in RUN_FILES:
+        (out / p).unlink(missing_ok=True)
+    snaps = out / "snapshots"
+    if snaps.is_dir():
+        shutil.rmtree(snaps, ignore_errors=True)
 
 
 def load_result(run_dir):
@@ -719,4 +830,5 @@ def load_result(run_dir):
     return ImpactResult(summary=summary, fragments=table, timeseries=series, output=run_dir)
 
 
-__all__ = ["ImpactSettings", "ImpactResult", "ImpactRun", "impact", "load_result", "place_for_impact"]
+__all__ = ["ImpactSettings", "ImpactResult", "ImpactRun", "RunInterrupted", "impact", "load_result", "place_for_impact",
+           "check_velocity", "wall_overlap_limit_speed"]
