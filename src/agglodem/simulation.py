@@ -29,6 +29,19 @@ CHUNK_STEPS = 2000
 DEFAULT_SKIN_FRACTION = 0.2
 
 
+def check_time_step(dt, rayleigh, label="dt"):
+    """`dt` [s] as a float if it is positive, finite and at most the Rayleigh time `rayleigh` [s]
+    (SPEC 6), else InputError saying the limit (`Simulation.dt`; a study checks its [run] dt_s so)."""
+    value = float(dt)
+    if not (value > 0 and math.isfinite(value)):
+        raise InputError(f"{label} must be positive, got {dt!r}")
+    if value > rayleigh:
+        raise InputError(
+            f"{label} = {value:.3e} s exceeds the Rayleigh time {rayleigh:.3e} s (SPEC 6): "
+            f"use dt <= {rayleigh:.3e} s (the paper uses 0.02-0.25 of it)")
+    return value
+
+
 class StabilityWarning(UserWarning):
     """The time step resolves a contact's period with fewer than ~10 steps (SPEC 6)."""
 
@@ -171,14 +184,7 @@ class Simulation:
 
     @dt.setter
     def dt(self, value):
-        value = float(value)
-        if not (value > 0 and math.isfinite(value)):
-            raise InputError(f"dt must be positive, got {value!r}")
-        if value > self.rayleigh_time:
-            raise InputError(
-                f"dt = {value:.3e} s exceeds the Rayleigh time {self.rayleigh_time:.3e} s (SPEC 6): "
-                f"use dt <= {self.rayleigh_time:.3e} s (the paper uses 0.02-0.25 of it)")
-        self._dt = value
+        self._dt = check_time_step(value, self.rayleigh_time)
         self._time_origin = (self.step, self.time)
 
     @property

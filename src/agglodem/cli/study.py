@@ -29,10 +29,12 @@ def _interrupt(signum, frame):
 @report_errors
 def command(study_file, output, preset, workers, scheduler, dry_run, progress):
     """Run a regime-map study (SPEC 11): one impact per (gamma, V, rotation) on Dask, one table."""
-    from ..sweeps.study import is_finished, load_study, point_dir, run_study
+    from ..sweeps.study import check_study, is_finished, load_study, point_dir, run_study
 
-    study = load_study(study_file, preset=preset)
+    study = load_study(study_file, preset=preset)  # checks every value, and what each point would refuse
     if dry_run:
+        for note in check_study(study, output, workers=workers, scheduler=scheduler):  # and the folder, as a run would, writing nothing
+            click.echo(note)
         points = study.points()
         done = sum(is_finished(point_dir(output, p)) for p in points)
         click.echo(study.to_toml())

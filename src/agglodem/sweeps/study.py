@@ -35,7 +35,7 @@ Modules (this one re-exports their public names):
   _test_hooks      fault injection for the tests (AGGLODEM_STUDY_KILL_ONCE), off unless set
 """
 
-from .study_execution import StudyReport, run_study
+from .study_execution import StudyReport, check_study, run_study
 from .study_folder import (
     AGGLOMERATE_FILE,
     agglomerate_path,
@@ -65,5 +65,5 @@ from .study_schema import (
 )
 
 __all__ = ["Study", "Point", "AgglomerateSpec", "Axes", "RunSpec", "Execution", "AnalysisSpec", "StudyReport",
-           "PRESETS", "load_study", "run_study", "open_output", "results_table", "write_results", "read_results",
-           "rotation_seed", "point_dir", "is_finished", "agglomerate_path", "dumps_toml"]
+           "PRESETS", "load_study", "run_study", "check_study", "open_output", "results_table", "write_results",
+           "read_results", "rotation_seed", "point_dir", "is_finished", "agglomerate_path", "dumps_toml"]

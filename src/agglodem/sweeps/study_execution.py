@@ -28,7 +28,8 @@ from pathlib import Path
 from ..errors import AgglodemError, InputError
 from ..io.atomic import atomic_path
 from ._test_hooks import _kill_once_when_checkpointed
-from .study_folder import agglomerate_path, check_agglomerate, open_output, point_dir, read_point_summary
+from .study_folder import (agglomerate_path, check_agglomerate, check_output, open_output, point_dir,
+                           read_point_summary)
 from .study_results import write_results
 from .study_schema import Study
 
@@ -170,10 +171,7 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
     `StudyReport`; the table is also written as OUTPUT/results.csv and OUTPUT/results.parquet,
     the master curve as master_curve.json.
     """
-    if workers is not None and scheduler is not None:
-        raise InputError("give --workers (a local cluster) or --scheduler (an existing one), not both")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"workers must be a positive integer, got {workers!r}")
+    _check_execution(workers, scheduler)
     out = Path(output).resolve()
     if out.exists() and not out.is_dir():
         raise InputError(f"output {out} is a file; give a folder for the study")
@@ -189,21 +187,7 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
         todo = [p for p in points if read_point_summary(out, p) is None]
         report = StudyReport(output=out, n_points=len(points), n_skipped=len(points) - len(todo), n_run=0,
                              failed={}, notes=notes)
-        # the agglomerate of every gamma a point needs: found, checked, or to be built
-        needed = sorted({p.surface_energy for p in todo})
-        have, build = {}, []
-        from ..setups.agglomerate import load_agglomerate
-
-        for g in needed:
-            path = agglomerate_path(study, out, g)
-            if path.is_file():
-                check_agglomerate(load_agglomerate(path), study, g, path)
-                have[g] = str(path)
-            elif study.agglomerate.directory:
-                raise InputError(f"[agglomerate] directory {study.agglomerate.directory} has no {path.name} "
-                                 f"for gamma = {g:g} J/m^2; build it with `agglodem build` or drop the directory")
-            else:
-                build.append(g)
+        have, build = _agglomerates(study, out, todo)
         try:
             if todo:
                 if study.execution.run_figures and draw_point is None:
@@ -220,6 +204,49 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
             except AgglodemError as exc:
                 echo(f"master curve: {exc}")
     return report
+
+
+def _agglomerates(study, out, todo):
+    """({gamma: path} of the agglomerate files found and checked, [gamma] to build) for the points `todo`."""
+    from ..setups.agglomerate import load_agglomerate
+
+    have, build = {}, []
+    for g in sorted({p.surface_energy for p in todo}):
+        path = agglomerate_path(study, out, g)
+        if path.is_file():
+            check_agglomerate(load_agglomerate(path), study, g, path)
+            have[g] = str(path)
+        elif study.agglomerate.directory:
+            raise InputError(f"[agglomerate] directory {study.agglomerate.directory} has no {path.name} "
+                             f"for gamma = {g:g} J/m^2; build it with `agglodem build` or drop the directory")
+        else:
+            build.append(g)
+    return have, build
+
+
+def _check_execution(workers, scheduler):
+    if workers is not None and scheduler is not None:
+        raise InputError("give --workers (a local cluster) or --scheduler (an existing one), not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers must be a positive integer, got {workers!r}")
+
+
+def check_study(study: Study, output, *, workers=None, scheduler=None) -> list[str]:
+    """What `run_study` checks before it runs a point, checked without writing anything (`--dry-run`).
+
+    The study itself was checked when it was made (`Study`: every value, and what each point's
+    preparation and impact would refuse); here workers and scheduler, and the folder: not a
+    file, not another study's, its finished points this study's, and the agglomerate files it
+    would use the study's. Returns the notes a run would print.
+    """
+    _check_execution(workers, scheduler)
+    out = Path(output).resolve()
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output {out} is a file; give a folder for the study")
+    notes = check_output(study, out)
+    todo = [p for p in study.points() if read_point_summary(out, p) is None]
+    _agglomerates(study, out, todo)
+    return notes
 
 
 def _execute(study, out, todo, have, build, report, *, workers, scheduler, client, progress, echo, draw_point):

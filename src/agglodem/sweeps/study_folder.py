@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import AgglodemError, InputError
+from ..errors import AgglodemError, InputError, SettingWarning
 from ..io.atomic import atomic_write_text
 from .study_schema import Point, Study, load_study
 
@@ -40,8 +41,21 @@ def open_output(study: Study, output) -> list[str]:
     """Create or reopen a study folder; write study.toml. Returns notes for the user.
 
     Refuses a file, a non-empty folder that holds no study, and a folder holding a study
-    that differs in anything but its axes, execution and analysis settings.
+    that differs in anything but its axes, execution and analysis settings (`check_output`).
     """
+    out = Path(output)
+    notes = check_output(study, out)
+    saved_path = out / "study.toml"
+    try:
+        (out / "points").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the study folder {out}: {exc.strerror}") from exc
+    atomic_write_text(saved_path, study.to_toml())
+    return notes
+
+
+def check_output(study: Study, output) -> list[str]:
+    """What `open_output` refuses, refused without writing anything; returns its notes."""
     out = Path(output)
     notes = []
     if out.exists() and not out.is_dir():
@@ -49,7 +63,9 @@ def open_output(study: Study, output) -> list[str]:
     saved_path = out / "study.toml"
     if saved_path.exists():
         try:
-            saved = load_study(saved_path)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", SettingWarning)  # said of the study being run already
+                saved = load_study(saved_path)
         except AgglodemError as exc:
             raise InputError(f"{out} holds a study.toml this agglodem cannot read ({exc}); "
                              "use another --output") from exc
@@ -65,11 +81,6 @@ def open_output(study: Study, output) -> list[str]:
     elif out.exists() and any(p for p in out.iterdir() if not p.name.startswith(".")):
         raise InputError(f"{out} is not empty and holds no study.toml (another run or study?); "
                          "give an empty or new folder")
-    try:
-        (out / "points").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create the study folder {out}: {exc.strerror}") from exc
-    atomic_write_text(saved_path, study.to_toml())
     return notes
 
 

@@ -15,6 +15,7 @@ import copy
 import json
 import math
 import tomllib
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -23,7 +24,7 @@ import numpy as np
 from ..errors import InputError
 from ..physics.contact.model import ContactModel, ContactOptions
 from ..physics.materials import Material
-from ..settings.definitions import MAX_SURFACE_ENERGY, by_table
+from ..settings.definitions import MAX_SURFACE_ENERGY, by_table, setting
 from ..settings.resolve import contact_model
 
 REGIMES = ("rebound", "vibration", "fragmentation", "pancaking", "shattering")
@@ -366,6 +367,7 @@ class Study:
         if not self.model.adhesive:
             raise InputError(f"[model] normal law {self.model.normal!r} has no adhesion, and a study's surface "
                              "energies are positive: use the normal law 'jkr'")
+        self.check_points()
         for k, rep in enumerate(self.repeats):
             section = f"repeats[{k}]"
             rep.check(section)
@@ -373,7 +375,28 @@ class Study:
                 off = [v for v in getattr(rep, name) if v not in getattr(self.axes, name)]
                 if off:
                     raise InputError(f"[{section}] {name}_{unit} {off} not on the [axes] {name}_{unit} "
-                                     f"{list(getattr(self.axes, name))}; repeats choose points of the map")
+                                     f"{list(getattr(self.axes, name))}; repeats choose points of the map"
+                                     + _velocity_unit_hint(self.axes.velocities if name == "velocities" else ()))
+
+    def check_points(self):
+        """Refuse what the preparation or an impact of any point would refuse, and warn where they would
+        (`SettingWarning`), naming the study file's keys: `agglodem study --dry-run` checks the same."""
+        from ..physics.materials import rayleigh_time
+        from ..setups.agglomerate import check_preparation_steps
+        from ..setups.impact import check_velocity
+        from ..simulation import check_time_step
+
+        a, m = self.agglomerate, self.material
+        check_preparation_steps(a.diameter, self.axes.surface_energies, m, self.model, a.preparation,
+                                label="[agglomerate] diameter_m")
+        setting("diameter").advise(a.diameter, "[agglomerate] diameter_m")
+        for v in self.axes.velocities:
+            check_velocity(v, a.radius, m, label="[axes] velocities_m_s")
+        for v in self.axes.velocities:
+            setting("velocity").advise(v, "[axes] velocities_m_s")
+        if self.run.dt is not None:
+            check_time_step(self.run.dt, rayleigh_time(a.radius, m.density, m.youngs_modulus, m.poisson_ratio),
+                            label="[run] dt_s")
 
     @property
     def contact(self) -> ContactOptions:
@@ -438,10 +461,24 @@ class Study:
         return {"seed": self.seed, **{k: d[k] for k in ("material", "model", "agglomerate", "run")}}
 
 
+def _velocity_unit_hint(velocities) -> str:
+    """ "; velocity is in metres per second: did you mean [0.2, 1] m/s ([20, 100] cm/s)?" where every
+    velocity read in one of the units likely meant would be in the advised range; "" otherwise."""
+    s = setting("velocity")
+    if not velocities or all(v in s.advised_range for v in velocities):
+        return ""
+    for unit, factor in s.mistaken_units:
+        if all(v * factor in s.advised_range for v in velocities):
+            meant = ", ".join(f"{v * factor:g}" for v in velocities)
+            given = ", ".join(f"{v:g}" for v in velocities)
+            return f"; {s.in_units()}: did you mean [{meant}] m/s ([{given}] {unit})?"
+    return ""
+
+
 def _study_from_tables(raw: dict) -> Study:
     from ..setups.agglomerate import PreparationSettings
 
-    unknown = sorted(set(raw) - set(_SECTIONS) - {"preset", "_base_dir"})
+    unknown = sorted(set(raw) - set(_SECTIONS) - {"preset", "_base_dir", "_repeats_of_preset"})
     if unknown:
         raise InputError(f"unknown section{'s' if len(unknown) > 1 else ''} or key {', '.join(unknown)} in the "
                          f"study file; known: preset, {', '.join(f'[{s}]' for s in _SECTIONS)}")
@@ -487,6 +524,18 @@ def _study_from_tables(raw: dict) -> Study:
             if r[name] is None:
                 r[name] = getattr(axes, name)
         repeats.append(Axes(**r))
+    preset = raw.get("_repeats_of_preset")
+    if preset:
+        axes.check()  # the axes' own faults first
+    for rep in repeats if preset else ():  # [[repeats]] the user did not write: say what they did write
+        for name, unit in (("velocities", "m_s"), ("surface_energies", "j_m2")):
+            off = [v for v in getattr(rep, name) if v not in getattr(axes, name)]
+            if off:
+                raise InputError(
+                    f"[axes] {name}_{unit} {list(getattr(axes, name))} leaves out {off}, where the preset {preset!r} "
+                    f"repeats points with more rotations (its [[repeats]]); add them to [axes], or give your own "
+                    f"[[repeats]] (`repeats = []` for none)"
+                    + _velocity_unit_hint(axes.velocities if name == "velocities" else ()))
 
     run = RunSpec(**{**_run_defaults(), **_read_settings("run", raw.get("run", {}), by_table("run"))})
     _wrap("run", _check_impact_settings, run=run, velocities=axes.velocities)
@@ -499,11 +548,14 @@ def _study_from_tables(raw: dict) -> Study:
 
 def _check_impact_settings(run: RunSpec, velocities):
     """Let `ImpactSettings` check the combination once per velocity (its own rules)."""
+    from ..errors import SettingWarning
     from ..setups.impact import ImpactSettings
 
-    for v in velocities:
-        ImpactSettings(velocity=v, **{k: x for k, x in run.impact_settings(v, checkpoint_interval=0.0,
-                                                                            threads=None).items()})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SettingWarning)  # `Study.check_points` warns, naming the study's keys
+        for v in velocities:
+            ImpactSettings(velocity=v, **{k: x for k, x in run.impact_settings(v, checkpoint_interval=0.0,
+                                                                                threads=None).items()})
 
 
 # --- presets ----------------------------------------------------------------------------------------
@@ -574,6 +626,8 @@ def load_study(path=None, *, preset=None) -> Study:
             raise InputError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
         base = PRESETS[name]
     merged = _merge(base, raw)
+    if base.get("repeats") and "repeats" not in raw:
+        merged["_repeats_of_preset"] = name
     if path is not None:
         merged["_base_dir"] = str(path.resolve().parent)  # relative paths in the file are from its folder
     return _study_from_tables(merged)
