@@ -1,6 +1,7 @@
 """`agglodem demo`: the README's main job on a small default case."""
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -18,34 +19,72 @@ DEMO_CASES = ((1.0, 0.2), (1e-5, 1.0))
               help="Folder for the agglomerates, runs and figures.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
-@click.option("--overwrite", is_flag=True, help="Replace an earlier demo in the folder.")
+@click.option("--overwrite", is_flag=True, help="Rebuild and rerun everything, replacing an earlier demo in the folder "
+              "(without it a rerun reuses what an earlier demo of the same --particles and --seed left there).")
 @report_errors
 def command(particles, output, seed, threads, overwrite):
-    """Build a small agglomerate family, run two impacts in different regimes, draw the figures."""
-    from ..setups.agglomerate import build_agglomerate
+    """Build a small agglomerate family, run two impacts in different regimes, draw the figures.
+
+    Run again in the same folder, it reuses the agglomerates and finished runs of an earlier demo
+    of the same --particles and --seed (an interrupted impact continues from its checkpoint), and
+    replaces those of another; --overwrite replaces everything.
+    """
+    from ..errors import AgglodemError, InputError
+    from ..setups.agglomerate import build_agglomerate, load_agglomerate
     from ..setups.impact import impact
 
     out = Path(output)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output {out} is a file; give a folder for the demo")
     out.mkdir(parents=True, exist_ok=True)
     gammas = sorted({g for g, _ in DEMO_CASES})
-    click.echo(f"building {particles} primaries, one packing, gamma = {', '.join(f'{g:g}' for g in gammas)} J/m^2")
-    start = time.monotonic()
-    family = build_agglomerate(particles, surface_energy=gammas, seed=seed, progress=True, threads=threads)
+    paths = {g: out / f"agglomerate_g{g:g}.h5" for g in gammas}
     by_gamma = {}
-    for agg in family:
-        path = out / f"agglomerate_g{agg.surface_energy:g}.h5"
-        agg.save(path)
-        by_gamma[agg.surface_energy] = agg
-        m = agg.measures()
-        click.echo(f"  gamma {agg.surface_energy:g}: D = {m['diameter_m'] * 1e6:.1f} um, "
-                   f"phi = {m['solid_fraction']:.3f}, coordination {m['coordination_number']:.2f} -> {path}")
-    click.echo(f"built in {time.monotonic() - start:.0f} s")
+    if not overwrite and all(p.is_file() for p in paths.values()):
+        try:
+            by_gamma = {g: load_agglomerate(p) for g, p in paths.items()}
+        except AgglodemError:
+            by_gamma = {}
+        if any((a.n_particles, a.seed, a.surface_energy) != (particles, seed, g) for g, a in by_gamma.items()):
+            by_gamma = {}
+    reuse = bool(by_gamma)
+    if reuse:
+        click.echo(f"reusing the agglomerates of an earlier demo in {out} ({particles} primaries, seed {seed}; "
+                   "--overwrite rebuilds them)")
+    else:
+        if any(p.exists() for p in paths.values()):
+            click.echo(f"replacing the earlier demo in {out} (other --particles or --seed, or --overwrite)")
+        click.echo(f"building {particles} primaries, one packing, gamma = {', '.join(f'{g:g}' for g in gammas)} "
+                   "J/m^2")
+        start = time.monotonic()
+        family = build_agglomerate(particles, surface_energy=gammas, seed=seed, progress=True, threads=threads)
+        for agg in family:
+            path = paths[agg.surface_energy]
+            agg.save(path)
+            by_gamma[agg.surface_energy] = agg
+            m = agg.measures()
+            click.echo(f"  gamma {agg.surface_energy:g}: D = {m['diameter_m'] * 1e6:.1f} um, "
+                       f"phi = {m['solid_fraction']:.3f}, coordination {m['coordination_number']:.2f} -> {path}")
+        click.echo(f"built in {time.monotonic() - start:.0f} s")
     summaries = []
     for gamma, velocity in DEMO_CASES:
         run_dir = out / f"impact_g{gamma:g}_v{velocity:g}"
-        click.echo(f"impact: gamma = {gamma:g} J/m^2, V = {velocity:g} m/s -> {run_dir}")
-        result = impact(by_gamma[gamma], velocity, output=run_dir, overwrite=overwrite, progress=True,
-                        threads=threads)
+        finished = (run_dir / "summary.json").is_file() and not (run_dir / "checkpoint.h5").exists()
+        if reuse and finished:
+            click.echo(f"impact: gamma = {gamma:g} J/m^2, V = {velocity:g} m/s: reusing the finished run in {run_dir}")
+        elif reuse and (run_dir / "checkpoint.h5").exists():
+            click.echo(f"impact: gamma = {gamma:g} J/m^2, V = {velocity:g} m/s -> {run_dir} (continuing from its "
+                       "checkpoint)")
+        else:
+            click.echo(f"impact: gamma = {gamma:g} J/m^2, V = {velocity:g} m/s -> {run_dir}"
+                       + (" (replacing the earlier run)" if (run_dir / "config.json").exists() else ""))
+        # the same agglomerate: resume (a finished run returns its result); new ones: replace the run
+        try:
+            result = impact(by_gamma[gamma], velocity, output=run_dir, overwrite=not reuse, resume=reuse,
+                            progress=True, threads=threads)
+        except KeyboardInterrupt:
+            click.echo(f"interrupted: run the same `agglodem demo` again to continue in {out}", err=True)
+            sys.exit(130)
         try:
             from ..plotting.run import plot_run
         except ModuleNotFoundError:
