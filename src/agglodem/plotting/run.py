@@ -36,6 +36,9 @@ The time of first contact is the `contact_time_s` attribute of timeseries.h5 (th
 snapshot times refer to); without it, it comes from a snapshot (time_s - time_after_contact_s)
 or from summary.json `first_contact_time_s`.
 
+A folder without summary.json holds a run that did not finish (it failed, or was stopped):
+its figures are drawn from what it wrote, titled "unfinished", with an `UnfinishedRunWarning`.
+
 Figures are drawn on matplotlib's Agg canvas through `matplotlib.figure.Figure` (no pyplot, no
 display, no global state).
 """
@@ -45,6 +48,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import warnings
 from pathlib import Path
 from typing import NamedTuple
 
@@ -62,6 +66,10 @@ from agglodem.errors import InputError
 from agglodem.io.atomic import atomic_path
 from agglodem.io.hdf5_state import read_state
 from agglodem.io.timeseries import read_timeseries
+
+class UnfinishedRunWarning(UserWarning):
+    """The run folder holds no summary.json: the run failed or was stopped; its figures show it so far."""
+
 
 #: Resolution of every figure [dots per inch].
 DPI = 150
@@ -243,6 +251,8 @@ def plot_run(run_dir, times=None, *, log_time=False):
     See the module docstring for what each figure shows.
     """
     run = read_run(run_dir)
+    if not run.summary:
+        warnings.warn(unfinished_note(run.folder), UnfinishedRunWarning, stacklevel=2)
     out = run.folder / "figures"
     out.mkdir(exist_ok=True)
     snapshots, first_attrs = [], None
@@ -270,6 +280,16 @@ def plot_run(run_dir, times=None, *, log_time=False):
             _save(force_network_figure(snapshots[k], slices[k], centre, scales, label), path)
             written.append(path)
     return written
+
+
+def unfinished_note(folder) -> str:
+    """What a run folder without summary.json holds, for the warning of `plot_run`."""
+    folder = Path(folder)
+    if (folder / "checkpoint.h5").exists():
+        state = "it was stopped (interrupted or killed) at its last checkpoint: `agglodem impact ... --resume` continues it"
+    else:
+        state = "it failed or was stopped before its first checkpoint"
+    return f"{folder} holds no summary.json: the run did not finish ({state}); the figures show it up to where it stopped"
 
 
 def _save(fig, path):
@@ -306,6 +326,8 @@ def _run_label(run):
     parts = []
     if s.get("regime"):
         parts.append(str(s["regime"]))
+    elif not s:
+        parts.append("unfinished")
     if velocity is not None:
         parts.append(f"V = {_sci(velocity, 'm/s')}")
     if gamma is not None:
