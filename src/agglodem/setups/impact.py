@@ -790,10 +790,16 @@ def impact(agglomerate, velocity, *, rotation_seed=None, end_time=None, output=N
     except RunInterrupted:
         raise
     except (AgglodemError, KeyboardInterrupt) as exc:
-        if fresh and not (out / "checkpoint.h5").exists():
+        checkpoint = (out / "checkpoint.h5").exists()
+        note = None
+        if fresh and not checkpoint:
             _remove_run(out, remove_folder=not existed)
-            if isinstance(exc, AgglodemError):
-                exc.args = (f"{exc} (nothing was kept in {out})",)
+            note = f"nothing was kept in {out}"
+        elif checkpoint:
+            note = (f"the checkpoint in {out} is kept: --resume continues from it, --overwrite starts over with "
+                    "other settings")
+        if note and isinstance(exc, AgglodemError):
+            exc.args = (f"{exc} ({note})",)
         raise
 
 
