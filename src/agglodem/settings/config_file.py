@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from .definitions import by_group, by_table
+from .resolve import model_values
 from .schema import UNIT_SUFFIXES
 
 #: Tables of an impact config file, each with the groups of the settings it holds.
@@ -37,7 +38,7 @@ def config_key(s) -> str:
 def _table_settings(table):
     if table == "run":  # every impact setting: a config file describes one whole run
         return {config_key(s): s for s in by_group("impact")}
-    return {s.toml: s for s in by_table(table) if s.toml is not None}
+    return {s.toml: s for s in by_table(table)}
 
 
 def read_impact_config(path) -> dict:
@@ -91,19 +92,10 @@ def impact_config_tables(velocity, settings: dict, material, model) -> dict:
         value = settings.get(s.name)
         if value is not None and s.name != "velocity":
             run[config_key(s)] = list(value) if isinstance(value, tuple) else value
-    mat = {}
-    for s in by_table("material"):
-        if s.toml is None:
-            continue
-        value = getattr(material, s.name)
-        if value is not None:
-            mat[s.toml] = value
-    d = model.to_dict()
-    flat = {**{k: v for k, v in d.items() if k != "options"}, **d["options"]}
-    mod = {}
-    for s in by_table("model"):
-        if s.toml is not None and s.name in flat and flat[s.name] is not None:
-            mod[s.toml] = flat[s.name]
+    mat = {s.toml: getattr(material, s.name) for s in by_table("material")
+           if getattr(material, s.name) is not None}
+    flat = model_values(model)
+    mod = {s.toml: flat[s.name] for s in by_table("model") if flat.get(s.name) is not None}
     return {"material": mat, "model": mod, "run": run}
 
 

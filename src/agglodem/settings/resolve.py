@@ -35,6 +35,12 @@ def contact_model(values: dict, base=None):
     return model
 
 
+def model_values(model) -> dict:
+    """{setting name: value} of a `ContactModel`: its name, slots and options, flat as in [model]."""
+    d = model.to_dict()
+    return {**{k: v for k, v in d.items() if k != "options"}, **d["options"]}
+
+
 def material(values: dict, base=None):
     """A `Material`: `base` (default: paper Table 2) with the material and wall settings `values` changed."""
     from ..physics.materials import Material
@@ -43,4 +49,4 @@ def material(values: dict, base=None):
     return replace(base, **values) if values else base
 
 
-__all__ = ["contact_model", "material"]
+__all__ = ["contact_model", "material", "model_values"]

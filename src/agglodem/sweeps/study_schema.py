@@ -24,7 +24,7 @@ from ..errors import InputError
 from ..physics.contact.model import ContactModel, ContactOptions
 from ..physics.materials import Material
 from ..settings.definitions import MAX_SURFACE_ENERGY, by_table, setting
-from ..settings.resolve import contact_model
+from ..settings.resolve import contact_model, model_values
 from ..settings.toml_text import dumps_toml
 
 REGIMES = ("rebound", "vibration", "fragmentation", "pancaking", "shattering")
@@ -151,12 +151,6 @@ def _wrap(section, func, **kwargs):
         return func(**kwargs)
     except InputError as exc:
         raise InputError(f"[{section}]: {exc}") from exc
-
-
-def _model_values(model: ContactModel) -> dict:
-    """{setting name: value} of a contact model: its name, slots and options, flat as in [model]."""
-    d = model.to_dict()
-    return {**{k: v for k, v in d.items() if k != "options"}, **d["options"]}
 
 
 _AGGLOMERATE_KEYS = (
@@ -437,7 +431,7 @@ class Study:
         return {
             "study": {"name": self.name, "seed": self.seed},
             "material": _write_settings(asdict(self.material), by_table("material")),
-            "model": _write_settings(_model_values(self.model), by_table("model")),
+            "model": _write_settings(model_values(self.model), by_table("model")),
             "agglomerate": {**_write_table(vars(self.agglomerate), _AGGLOMERATE_KEYS),
                             "preparation": _write_settings(self.agglomerate.preparation.to_dict(),
                                                            by_table("agglomerate.preparation"))},
