@@ -19,6 +19,7 @@ from agglodem.setups.impact import (
     place_for_impact,
 )
 from golden_cases import agglomerate_path
+from support import assert_same_run, impact_killed_after_a_checkpoint
 
 N_SMALL = 200
 
@@ -156,27 +157,10 @@ def test_resume_after_a_kill_ends_bit_identical(family, tmp_path):
     assert ref.returncode == 0, ref.stderr
     # the same run, killed once its first checkpoint is written, then resumed
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "agglodem.cli.main", "impact", str(path), *common,
-                             "--checkpoint-interval", "0", "--output", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    import time
-
-    deadline = time.monotonic() + 300
-    while not (out / "checkpoint.h5").exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    proc.kill()
-    proc.wait()
-    assert (out / "checkpoint.h5").exists() and not (out / "summary.json").exists()
+    assert impact_killed_after_a_checkpoint(path, common, out)
     resumed = _impact_cli(path, *common, "--output", out, "--resume")
     assert resumed.returncode == 0, resumed.stderr
-    a = agglodem.load_result(tmp_path / "ref")
-    b = agglodem.load_result(out)
-    for key in a.timeseries:
-        assert np.array_equal(a.timeseries[key], b.timeseries[key]), key
-    assert a.fragments.equals(b.fragments)
-    skip = {"wall_time_s", "particle_steps_per_s"}
-    assert {k: v for k, v in a.summary.items() if k not in skip} == {
-        k: v for k, v in b.summary.items() if k not in skip}
+    assert_same_run(agglodem.load_result(tmp_path / "ref"), agglodem.load_result(out))
 
 
 def test_resume_of_a_finished_run_with_other_settings_is_refused(family, tmp_path):
@@ -190,15 +174,6 @@ def test_resume_of_a_finished_run_with_other_settings_is_refused(family, tmp_pat
 
 # --- steady state (SPEC 8): the golden 60-primary agglomerates ---------------------------------
 
-SKIP = {"wall_time_s", "particle_steps_per_s"}
-
-
-def _assert_same_run(a, b):
-    for key in a.timeseries:
-        assert np.array_equal(a.timeseries[key], b.timeseries[key]), key
-    assert a.fragments.equals(b.fragments)
-    assert {k: v for k, v in a.summary.items() if k not in SKIP} == {
-        k: v for k, v in b.summary.items() if k not in SKIP}
 
 
 def test_the_default_cap_is_four_crossing_times_between_one_and_ten_milliseconds():
@@ -243,7 +218,7 @@ def test_a_settled_run_continued_to_twice_its_stop_time_keeps_its_outcome_bit_fo
     assert continued.summary["stop_reason"] == "end time reached" and continued.summary["settled"] is True
     # the same as a run made that long from the start
     agglodem.impact(agglomerate_path(0.02), 0.002, end_time=end, output=tmp_path / "at_once")
-    _assert_same_run(agglodem.load_result(folder), agglodem.load_result(tmp_path / "at_once"))
+    assert_same_run(agglodem.load_result(folder), agglodem.load_result(tmp_path / "at_once"))
     # and the finished run, resumed with its own settings, is returned as it is
     again = agglodem.impact(agglomerate_path(0.02), 0.002, output=out, resume=True)
     assert again.summary == json.loads(json.dumps(first.summary))
@@ -261,7 +236,7 @@ def test_a_run_that_reaches_its_cap_is_not_settled_and_a_larger_cap_continues_it
     assert cli.returncode == 0, cli.stderr
     ref = agglodem.impact(path, 1.0, rotation_seed=1, max_time=9e-6, output=tmp_path / "ref")
     assert ref.summary["settled"] is False
-    _assert_same_run(agglodem.load_result(tmp_path / "cap"), agglodem.load_result(tmp_path / "ref"))
+    assert_same_run(agglodem.load_result(tmp_path / "cap"), agglodem.load_result(tmp_path / "ref"))
 
 
 def test_a_refused_resume_names_the_setting_that_differs(tmp_path):

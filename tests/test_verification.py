@@ -101,6 +101,17 @@ SPEC_BOUNDS = {
     "determinism": [
         ("bit-identical", 0.0),
     ],
+    "adaptive-restitution": [
+        ("adaptive dt", 1.5e-3),  # the tolerance of the fixed Table 2 steps (damped-restitution)
+    ],
+    "adaptive-sticking": [
+        # computed in the case: the Table 2 step's own error (~8e-4 m/s) + 1e-3 V_s; at most 1 % of V_s
+        ("adaptive vs formula", 3.6e-3),
+    ],
+    "adaptive-energy": [
+        # computed in the case: 2 x (|e^2 - 1| of one Hertz impact at 20 steps) x events per sphere
+        ("adaptive step", 1e-2),
+    ],
 }
 
 

@@ -11,6 +11,10 @@ Public API (SI units throughout):
 
 __version__ = "0.1.0"
 
+from .threads import configure_openmp
+
+configure_openmp()  # before numba starts its OpenMP threads: a shared machine (docs/performance.md)
+
 from .physics.contact.model import ContactModel, ContactOptions
 from .physics.walls import PlaneWall
 from .physics.materials import Material

@@ -164,8 +164,11 @@ SETTINGS = (
          "state", None, "(0, inf)", owner=None, flag=None, optional=True),
     _run("max_time", "s", "the cap: the longest time simulated after the first wall contact; omitted: max(1 ms, "
          "4 D/V), at most 10 ms (D the agglomerate diameter)", None, "(0, inf)", optional=True),
-    _run("dt", "s", "time step; omitted: paper Table 2 for V (scaled with the Rayleigh time for another material)", None,
-         "(0, inf)", optional=True),
+    _run("dt", "s", "a fixed time step; omitted: paper Table 2 for V (scaled with the Rayleigh time for another "
+         "material), or adaptive with time_step", None, "(0, inf)", optional=True),
+    _run("time_step", "", "\"table2\": the paper's fixed step for V (or dt where given); \"adaptive\": chosen every "
+         "sample interval from the state, never below Table 2's for V (docs/model.md, \"Time step\")", "table2",
+         kind="choice", choices=("table2", "adaptive")),
     _run("gap", "m", "lowest surface above the wall at release", 1e-7, "(0, inf)"),
     _run("sample_interval", "s", "interval of the time series", 5e-7, "(0, inf)"),
     _run("snapshot_times", "s", "snapshot times after the first contact (CLI: comma-separated)",

@@ -59,6 +59,7 @@ from ..io.hdf5_state import write_state
 from ..io.timeseries import TimeSeriesWriter
 from ..io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
 from ..physics.contact.model import as_model
+from ..integrate.time_step import AdaptiveStep
 from ..physics.materials import default_time_step, particle_mass
 from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
@@ -101,8 +102,10 @@ class ImpactSettings:
     velocity: V [m/s], normal to the wall. rotation_seed: seeded random rotation of the
     agglomerate before impact (None: as prepared). end_time: a fixed end, simulated time
     [s] from release (None: steady state). max_time [s]: the cap, time after the first
-    wall contact (None: max(1 ms, 4 D/V), at most 10 ms). dt [s]: None picks the Table 2
-    step for V (SPEC 6). gap [m]: lowest surface above the wall at release.
+    wall contact (None: max(1 ms, 4 D/V), at most 10 ms). dt [s]: a fixed step (None: Table 2's
+    for V, SPEC 6). time_step: "table2" (fixed, the paper's) or "adaptive" (chosen every sample
+    interval from the state, never below Table 2's; `integrate/time_step.py`). gap [m]: lowest
+    surface above the wall at release.
     sample_interval [s]: time-series interval. snapshot_times [s]: after first contact.
     early_stop: end once the outcome is settled (`ImpactTracker.decided`; without an
     end_time). settle_time [s]: the settling window (None: `settle_window`);
@@ -117,6 +120,7 @@ class ImpactSettings:
     end_time: float | None = None
     max_time: float | None = None
     dt: float | None = None
+    time_step: str = "table2"
     gap: float = 1e-7
     sample_interval: float = 5e-7
     snapshot_times: tuple[float, ...] = DEFAULT_SNAPSHOT_TIMES_S
@@ -131,6 +135,9 @@ class ImpactSettings:
 
     def __post_init__(self):
         validate(self)  # ranges and units: agglodem.settings (docs/options.md)
+        if self.time_step == "adaptive" and self.dt is not None:
+            raise InputError(f"dt = {self.dt:g} s is a fixed step and time_step = \"adaptive\" chooses it: give one "
+                             f"of them (drop --dt, or use --time-step table2)")
         object.__setattr__(self, "snapshot_times", tuple(sorted(float(t) for t in self.snapshot_times)))
 
     def to_dict(self):
@@ -287,6 +294,8 @@ class _RunState:
     stop_reason: str = ""
     #: (time [s], step, reason) of the first sample at which the outcome was settled (SPEC 8)
     first_settled: tuple | None = None
+    #: the adaptive step's current interval and extremes (`integrate.time_step.StepRecord`; None: fixed)
+    step_record: object = None
 
 
 def _source_digest(agglomerate):
@@ -314,6 +323,7 @@ class ImpactRun:
         check_velocity(settings.velocity, radius, self.material)
         self.dt = settings.dt if settings.dt is not None else default_time_step(
             settings.velocity, radius, self.material)
+        self.adaptive = settings.time_step == "adaptive"
         self.contact_time = contact_time_after_release(settings.gap, settings.velocity)
         self.diameter = agglomerate_diameter(agglomerate.positions, agglomerate.radii)
         self.max_time = (settings.max_time if settings.max_time is not None
@@ -379,6 +389,11 @@ class ImpactRun:
                                 settle_time_s=self.settle_window, bond_energy_j=self.bond_energy)
         self.state = _RunState(tracker=tracker, bonds_at_impact=(bonds["i"].copy(), bonds["j"].copy()),
                                coordination_initial=coordination_number(n, bonds["i"], bonds["j"]))
+        # adaptive: dt per sample interval (`integrate/time_step.py`), from the Table 2 step up
+        self.stepper = AdaptiveStep(self.dt, default_time_step(0.0, radius, self.material), settings.sample_interval,
+                                    self.material, self.sim.radii, self.sim.masses, self.sim.skin,
+                                    settings.velocity) if self.adaptive else None
+        self.state.step_record = self.stepper.first_record() if self.adaptive else None
         self.sample_steps = max(1, int(round(settings.sample_interval / self.dt)))
         self.total_steps = int(round(self.end_time / self.dt))
         self.snapshot_steps = [int(round((self.contact_time + t) / self.dt)) for t in settings.snapshot_times]
@@ -463,14 +478,14 @@ class ImpactRun:
         """After a restore: "ended" if these settings end the run exactly where it is, "continues" if
         they end it later; refused if they would have ended it earlier (a run cannot be shortened)."""
         sim, st = self.sim, self.state
-        stop_step, why, settled = self.total_steps, ("end_time" if self.fixed_end else "max_time"), None
+        stop_step, why, settled = self._end_step(), ("end_time" if self.fixed_end else "max_time"), None
         if self.rules_end and st.first_settled is not None and st.first_settled[1] <= stop_step:
             stop_step, settled = st.first_settled[1], st.first_settled[2]
             why = f"settled at that sample: {settled}"
         if stop_step < sim.step:
             raise InputError(
                 f"{self.output} holds a run that went to t = {sim.time:.6g} s; these settings end it earlier, at "
-                f"{stop_step * self.dt:.6g} s ({why}): a shorter run needs --overwrite")
+                f"{self._time_of(stop_step):.6g} s ({why}): a shorter run needs --overwrite")
         if stop_step == sim.step:
             st.stop_reason = f"settled: {settled}" if settled is not None else st.stop_reason
             return "ended"
@@ -520,7 +535,10 @@ class ImpactRun:
         bar = None
         if progress:
             from tqdm import tqdm
-            bar = tqdm(total=self.total_steps, initial=sim.step, unit="step", dynamic_ncols=True,
+            # adaptive: the steps to come are not known, the simulated time is (in us)
+            total, initial, unit = ((round(self.end_time * 1e6, 3), round(sim.time * 1e6, 3), "us") if self.adaptive
+                                    else (self.total_steps, sim.step, "step"))
+            bar = tqdm(total=total, initial=initial, unit=unit, dynamic_ncols=True,
                        desc=f"impact V={s.velocity:g} m/s")
         last_checkpoint = wallclock.monotonic()
         started = wallclock.monotonic() - st.wall_time_s
@@ -534,19 +552,19 @@ class ImpactRun:
     def _loop(self, bar, started, last_checkpoint, interrupted):
         """The steps of `run`; a Ctrl-C (`interrupted`) stops it at a checkpoint (`RunInterrupted`)."""
         sim, st, s = self.sim, self.state, self.settings
+        n_snapshots = len(s.snapshot_times)
         try:
-            while sim.step < self.total_steps and not st.stop_reason:
-                next_sample = (sim.step // self.sample_steps + 1) * self.sample_steps
-                target = min(next_sample, self.total_steps)
-                if st.next_snapshot < len(self.snapshot_steps):
-                    target = min(target, max(self.snapshot_steps[st.next_snapshot], sim.step + 1))
-                before = sim.step
+            while not st.stop_reason and sim.step < self._end_step():
+                next_sample = self._next_sample_step()
+                target = min(next_sample, self._end_step())
+                if st.next_snapshot < n_snapshots:
+                    target = min(target, max(self._snapshot_step(st.next_snapshot), sim.step + 1))
+                before, time_before = sim.step, sim.time
                 sim.run_steps(target - sim.step)
-                while (st.next_snapshot < len(self.snapshot_steps)
-                       and sim.step >= self.snapshot_steps[st.next_snapshot]):
+                while st.next_snapshot < n_snapshots and sim.step >= self._snapshot_step(st.next_snapshot):
                     self._snapshot()
                     st.next_snapshot += 1
-                if sim.step % self.sample_steps == 0:
+                if sim.step == next_sample:
                     self._sample()
                     decided, reason = st.tracker.decided()
                     if decided and st.first_settled is None:
@@ -555,9 +573,10 @@ class ImpactRun:
                         st.stop_reason = f"settled: {reason}"
                 st.wall_time_s = wallclock.monotonic() - started
                 if bar is not None:
-                    bar.update(sim.step - before)
-                    bar.set_postfix_str(f"t={sim.time * 1e6:.2f} us")
-                going = self.checkpoint_path is not None and not st.stop_reason and sim.step < self.total_steps
+                    bar.update(round((sim.time - time_before) * 1e6, 3) if self.adaptive else sim.step - before)
+                    bar.set_postfix_str(f"t={sim.time * 1e6:.2f} us" if not self.adaptive
+                                        else f"dt={sim.dt:.3g} s ({st.step_record.limited_by})")
+                going = self.checkpoint_path is not None and not st.stop_reason and sim.step < self._end_step()
                 if going and (interrupted or wallclock.monotonic() - last_checkpoint >= s.checkpoint_interval):
                     self.write_checkpoint()
                     last_checkpoint = wallclock.monotonic()
@@ -566,6 +585,39 @@ class ImpactRun:
         finally:
             if bar is not None:
                 bar.close()
+
+    # -- where the steps go: whole-run step counts (fixed dt) or interval by interval (adaptive) --
+    def _next_sample_step(self):
+        """The step of the next sample; adaptive: at a sample, first choose the next interval's step."""
+        sim = self.sim
+        if not self.adaptive:
+            return (sim.step // self.sample_steps + 1) * self.sample_steps
+        record = self.state.step_record
+        if record.interval_end_step <= sim.step:
+            record = self.state.step_record = self.stepper.start_interval(sim, record)
+        return record.interval_end_step
+
+    def _step_of(self, time):
+        """The step nearest `time` [s] from release: fixed dt, or the current adaptive dt counted from the
+        step where it began (exact within the current interval, which is where it is asked)."""
+        if not self.adaptive:
+            return int(round(time / self.dt))
+        origin_step, origin_time = self.sim._time_origin
+        return origin_step + int(round((time - origin_time) / self.sim.dt))
+
+    def _time_of(self, step):
+        if not self.adaptive:
+            return step * self.dt
+        origin_step, origin_time = self.sim._time_origin
+        return origin_time + (step - origin_step) * self.sim.dt
+
+    def _end_step(self):
+        return self.total_steps if not self.adaptive else self._step_of(self.end_time)
+
+    def _snapshot_step(self, k):
+        if not self.adaptive:
+            return self.snapshot_steps[k]
+        return self._step_of(self.contact_time + self.settings.snapshot_times[k])
 
     def _end_reason(self, decided, reason):
         """stop_reason of a run that the settling rules did not end."""
@@ -656,6 +708,20 @@ class ImpactRun:
         for kind in ("particles", "bonds"):
             write_pvd(snap / f"{kind}.pvd", [(t, f"{kind}_{i:04d}.vtu") for t, i in st.snapshots_written])
 
+    @property
+    def time_step_rule(self):
+        """How dt was chosen: "table2", "fixed" (dt given) or "adaptive"."""
+        return "fixed" if self.settings.dt is not None else self.settings.time_step
+
+    def _dt_extremes(self):
+        """dt_min_s, dt_mean_s (simulated time over steps) and dt_max_s of the run [s]."""
+        sim, record = self.sim, self.state.step_record
+        if record is None:
+            return {"dt_min_s": self.dt, "dt_mean_s": self.dt, "dt_max_s": self.dt}
+        mean = sim.time / sim.step if sim.step else self.dt
+        return {"dt_min_s": min(record.dt_min_s, record.dt_s), "dt_mean_s": mean,
+                "dt_max_s": max(record.dt_max_s, record.dt_s)}
+
     def _finish(self):
         sim, st, s = self.sim, self.state, self.settings
         if not st.rows or st.rows[-1]["time_s"] != sim.time:
@@ -704,6 +770,8 @@ class ImpactRun:
             "simulated_time_s": sim.time,
             "steps": sim.step,
             "dt_s": self.dt,
+            "time_step": self.time_step_rule,
+            **self._dt_extremes(),
             "wall_time_s": st.wall_time_s,
             "particle_steps_per_s": sim.step * sim.radii.shape[0] / st.wall_time_s if st.wall_time_s > 0 else None,
             "stop_reason": st.stop_reason,
@@ -747,9 +815,15 @@ def _flatten(d, prefix=""):
     return out
 
 
+#: Entries added since runs were first written, with the value that a folder without them ran with.
+ADDED_KEYS = {"impact.time_step": "table2"}
+
+
 def _canonical(config, skip=IGNORED_KEYS):
-    """The config as {dotted key: JSON text}, without `skip` (tuples and lists compare alike)."""
-    return {k: json.dumps(v, sort_keys=True) for k, v in _flatten(config).items() if k not in skip}
+    """The config as {dotted key: JSON text}, without `skip` (tuples and lists compare alike); an entry
+    of `ADDED_KEYS` that an older folder lacks counts as its value then."""
+    flat = {**ADDED_KEYS, **_flatten(config)}
+    return {k: json.dumps(v, sort_keys=True) for k, v in flat.items() if k not in skip}
 
 
 def config_differences(saved, now, *, allow=END_KEYS):

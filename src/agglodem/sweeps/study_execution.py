@@ -172,6 +172,11 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
     the master curve as master_curve.json.
     """
     _check_execution(workers, scheduler)
+    if scheduler is None and client is None:
+        from ..threads import warn_if_oversubscribed
+
+        warn_if_oversubscribed(workers or max(1, os.cpu_count() or 1), study.execution.threads_per_point,
+                               "[execution] threads_per_point with --workers")
     out = Path(output).resolve()
     if out.exists() and not out.is_dir():
         raise InputError(f"output {out} is a file; give a folder for the study")

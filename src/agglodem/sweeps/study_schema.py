@@ -255,6 +255,7 @@ class RunSpec:
     time_after_contact: float | None
     max_time: float | None
     dt: float | None
+    time_step: str
     sample_interval: float
     snapshot_times: tuple
     early_stop: bool
@@ -276,7 +277,7 @@ class RunSpec:
 
     def impact_settings(self, velocity, *, checkpoint_interval, threads):
         """Keyword arguments of `agglodem.impact` besides the agglomerate and V."""
-        return dict(end_time=self.end_time(velocity), max_time=self.max_time, dt=self.dt,
+        return dict(end_time=self.end_time(velocity), max_time=self.max_time, dt=self.dt, time_step=self.time_step,
                     sample_interval=self.sample_interval,
                     snapshot_times=tuple(self.snapshot_times), early_stop=self.early_stop,
                     settle_time=self.settle_time, energy_fraction=self.energy_fraction,
@@ -452,6 +453,8 @@ class Study:
         """
         d = self.to_toml_dict()
         d["agglomerate"].pop("directory", None)  # where the files are is not what they are
+        if d["run"].get("time_step") == "table2":
+            del d["run"]["time_step"]  # the step studies had before the option: their folders stay theirs
         return {"seed": self.seed, **{k: d[k] for k in ("material", "model", "agglomerate", "run")}}
 
 

@@ -13,6 +13,9 @@ from typing import Callable
 import numba
 
 from .cases import (
+    case_adaptive_energy,
+    case_adaptive_restitution,
+    case_adaptive_sticking,
     case_bond_cycle_energy,
     case_bond_survives_rebuild,
     case_conservation,
@@ -70,6 +73,11 @@ CASES = (
     Case("bond-survives-rebuild", "bonded pair survives a rebuild in -alpha_F <= alpha < 0",
          case_bond_survives_rebuild),
     Case("determinism", "bit-identical with 1 and 2 threads", case_determinism),
+    Case("adaptive-restitution", "adaptive step: damped Hertz wall e at the Table 2 speeds",
+         case_adaptive_restitution),
+    Case("adaptive-sticking", "adaptive step: pair sticking velocity no worse than Table 2's step",
+         case_adaptive_sticking),
+    Case("adaptive-energy", "adaptive step: undamped cluster impact keeps its energy", case_adaptive_energy),
 )
 
 

@@ -5,6 +5,7 @@
   sticking      sticking velocities without and with damping, Delta scaling
   tangential    Mindlin/Masing, peeling, sliding criteria, oblique sliding (SPEC 4)
   conservation  momentum and angular momentum, bonds across rebuilds, determinism
+  adaptive      the adaptive time step: wall restitution, sticking, energy of an undamped cluster
 """
 
 from .normal import JKR_TABLE, case_bond_cycle_energy, case_jkr_inversion, case_jkr_key_points
@@ -19,3 +20,4 @@ from .sticking import (
 )
 from .tangential import MINDLIN_PATH, case_mindlin_masing, case_oblique_sliding, case_peeling, case_sliding_criteria
 from .conservation import case_bond_survives_rebuild, case_conservation, case_determinism, cluster_conservation_drift
+from .adaptive import case_adaptive_energy, case_adaptive_restitution, case_adaptive_sticking
