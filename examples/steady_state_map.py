@@ -14,24 +14,13 @@ section of an existing README.md is kept.
 """
 
 import argparse
-import math
 from pathlib import Path
 
 import pandas as pd
 
-LETTERS = {"rebound": "R", "vibration": "V", "fragmentation": "F", "pancaking": "P", "shattering": "S"}
+from agglodem.reporting.regime_table import point_text as cell
+
 KEY = ["surface_energy_j_m2", "velocity_m_s", "rotation"]
-
-
-def cell(row):
-    """Map cell: letter, fragments for F/P, COR for an intact agglomerate; '†' where the run hit the cap."""
-    text = LETTERS[row["regime"]]
-    if text in "FP":
-        text += f" {int(row['n_fragments'])}"
-    cor = row.get("coefficient_of_restitution")
-    if text in "RV" and cor is not None and not (isinstance(cor, float) and math.isnan(cor)):
-        text += f" e={cor:.2f}"
-    return text if bool(row["settled"]) else text + " †"
 
 
 def main():

@@ -282,7 +282,8 @@ def test_cli_builds_one_file_per_surface_energy_in_a_folder(tmp_path, fast_cli):
                                                     "--seed", "4", "--threads", "1", "--no-progress",
                                                     "--output", str(out)])
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir()) == ["gamma_0.02.h5", "gamma_1e-05.h5"]
+    assert sorted(p.name for p in out.iterdir()) == ["gamma_0.02.build.toml", "gamma_0.02.h5", "gamma_1e-05.build.toml",
+                                                     "gamma_1e-05.h5"]  # each file and its settings
     a, b = load_agglomerate(out / "gamma_1e-05.h5"), load_agglomerate(out / "gamma_0.02.h5")
     assert a.packing == b.packing and a.seed == b.seed == 4
     for word in ("D =", "phi =", "coordination =", "KE/particle =", "bonds =", "wall time ="):
@@ -306,11 +307,12 @@ def test_cli_interrupted_build_writes_no_file_for_the_unfinished_member(tmp_path
         result = CliRunner().invoke(build_command, ["-N", "200", "-g", "1e-5", "0.02", "--threads", "1",
                                                     "--no-progress", "-o", str(out)])
     assert result.exit_code == 130
-    assert [p.name for p in out.iterdir()] == ["gamma_1e-05.h5"]  # complete; no temporary file left
+    # complete; no temporary file left
+    assert sorted(p.name for p in out.iterdir()) == ["gamma_1e-05.build.toml", "gamma_1e-05.h5"]
 
 
 @pytest.mark.parametrize("args, message", [
-    (["-N", "1", "-g", "0.1"], "n_particles"),
+    (["-N", "1", "-g", "0.1"], "--particles must be an integer >= 2"),
     (["-N", "100", "-g", "12"], "surface_energy must be in"),
     (["-N", "100", "-g", "0.1", "0.1"], "distinct"),
 ])

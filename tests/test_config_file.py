@@ -1,4 +1,5 @@
-"""Config files for one impact (`agglodem impact --config`), run.toml, `agglodem config defaults`."""
+"""Config files for one impact (`agglodem impact --config`) and a build (`agglodem build --config`),
+run.toml and X.build.toml, `agglodem config defaults`."""
 
 import json
 import tomllib
@@ -8,6 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from agglodem.cli.main import main
+from agglodem.settings.build import BUILD_SETTINGS
 from agglodem.settings.config_file import config_key, read_impact_config
 from agglodem.settings.definitions import SETTINGS
 from agglodem.errors import InputError
@@ -46,8 +48,8 @@ def test_config_defaults_is_toml_with_every_setting_at_its_default():
     tables = tomllib.loads(text)
     printed = {(t, k): v for t, body in tables.items() for k, v in body.items() if not isinstance(v, dict)}
     printed.update({("agglomerate.preparation", k): v for k, v in tables["agglomerate"]["preparation"].items()})
-    for s in SETTINGS:
-        if s.toml is None and s.table != "run":
+    for s in (*SETTINGS, *BUILD_SETTINGS):
+        if s.toml is None and s.table not in ("run", "agglomerate"):
             assert f"{s.flag or s.name}" in text  # listed as a command-line setting
             continue
         key = (s.table, config_key(s))
@@ -123,3 +125,135 @@ def test_a_run_ending_at_a_snapshot_time_lists_each_time_once_in_its_pvd(tmp_pat
     for kind in ("particles", "bonds"):
         times = re.findall(r'timestep="([^"]+)"', (out / "snapshots" / f"{kind}.pvd").read_text())
         assert len(times) == 3 and len(set(times)) == 3, times
+
+
+# --- agglodem build --config ----------------------------------------------------------------------
+
+
+def _build(*args):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # short stages do not converge (PreparationWarning)
+        result = CliRunner().invoke(main, ["build", *map(str, args), "--threads", "1", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    return result
+
+
+def _same_agglomerate(a, b):
+    """Bit for bit: every array, the contacts, and what the preparation recorded but its wall times."""
+    import numpy as np
+
+    arrays = ("positions", "radii", "velocities", "angular_velocities")
+    for name in arrays:
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
+    assert set(a.contacts) == set(b.contacts)
+    for name in a.contacts:
+        assert np.asarray(a.contacts[name]).tobytes() == np.asarray(b.contacts[name]).tobytes(), name
+
+    def log(agg):
+        return [{k: v for k, v in stage.items() if "wall" not in k} for stage in agg.log]
+
+    assert (a.surface_energy, a.material, a.model, a.seed, a.settings, a.packing, log(a)) == \
+        (b.surface_energy, b.material, b.model, b.seed, b.settings, b.packing, log(b))
+
+
+@pytest.fixture
+def loose_packings_written(monkeypatch):
+    """Stages as short as these tests' leave loose packings, which `agglodem build` would not write
+    (tests/test_cli_failures.py): these tests are of the files, so take them as holding together."""
+    from agglodem.setups import agglomerate
+
+    monkeypatch.setattr(agglomerate.Agglomerate, "holds_together", property(lambda self: True))
+
+
+def test_a_build_records_its_settings_and_a_rebuild_from_them_is_bit_identical(tmp_path, loose_packings_written):
+    from test_settings import FAST_FLAGS
+
+    from agglodem.setups.agglomerate import load_agglomerate
+
+    family = tmp_path / "family"
+    _build("-N", 24, "-g", 1e-5, 0.02, "--seed", 5, "--friction", 0.4, "--torque-arm", "radius", *FAST_FLAGS,
+           "-o", family)
+    assert sorted(p.name for p in family.iterdir()) == ["gamma_0.02.build.toml", "gamma_0.02.h5",
+                                                        "gamma_1e-05.build.toml", "gamma_1e-05.h5"]
+    record = tomllib.loads((family / "gamma_0.02.build.toml").read_text())
+    assert {k: v for k, v in record["agglomerate"].items() if k != "preparation"} == {
+        "n_particles": 24, "diameter_m": 5e-6, "seed": 5, "surface_energies_j_m2": [0.02]}
+    assert record["agglomerate"]["preparation"]["ramp_updates"] == 8
+    assert record["material"]["friction"] == 0.4 and "surface_energy_j_m2" not in record["material"]
+    assert record["model"]["torque_arm"] == "radius" and record["model"]["name"] == "custom"
+    # one member of the family, prepared alone from its record: the same packing, the same agglomerate
+    again = tmp_path / "again.h5"
+    _build("--config", family / "gamma_0.02.build.toml", "-o", again)
+    _same_agglomerate(load_agglomerate(again), load_agglomerate(family / "gamma_0.02.h5"))
+    assert tomllib.loads((tmp_path / "again.build.toml").read_text()) == record
+    # flags override the file key by key
+    other = tmp_path / "other.h5"
+    _build("--config", family / "gamma_0.02.build.toml", "-N", 20, "--wall-friction", 0.1, "-g", 0.03, "-o", other)
+    changed = tomllib.loads((tmp_path / "other.build.toml").read_text())
+    assert changed["agglomerate"]["n_particles"] == 20 and changed["agglomerate"]["surface_energies_j_m2"] == [0.03]
+    assert changed["material"]["wall_friction"] == 0.1 and changed["material"]["friction"] == 0.4
+    assert changed["agglomerate"]["seed"] == 5 and changed["agglomerate"]["preparation"] == record["agglomerate"][
+        "preparation"]
+    assert load_agglomerate(other).n_particles == 20
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[agglomerate]\nn_primaries = 30\n",
+     r"unknown key n_primaries in \[agglomerate\]; known keys: diameter_m, n_particles, seed, surface_energies_j_m2"),
+    ("[run]\nvelocity_m_s = 1.0\n",
+     r"unknown table \[run\]; a build config has \[material\], \[model\], \[agglomerate\], "
+     r"\[agglomerate.preparation\]"),
+    ("[agglomerate.prep]\nramp_time_s = 1e-5\n", r"unknown table \[agglomerate.prep\]"),
+    ("[agglomerate.preparation]\nramp_time = 1e-5\n",
+     r"unknown key ramp_time in \[agglomerate.preparation\]; known keys: .*ramp_time_s"),
+    ("[agglomerate]\nsurface_energies_j_m2 = [0.02, 12]\n",
+     r"\[agglomerate\] surface_energies_j_m2 must be in \[0, 10\] \(J/m\^2\), got 12 in it"),
+    ("[agglomerate]\nn_particles = 1\n", r"\[agglomerate\] n_particles must be an integer >= 2, got 1"),
+    ("[material]\nsurface_energy_j_m2 = 0.02\n", r"unknown key surface_energy_j_m2 in \[material\]"),
+])
+def test_a_build_config_with_an_unknown_or_bad_key_is_one_line_naming_it(tmp_path, text, message):
+    import re
+
+    config = tmp_path / "build.toml"
+    config.write_text(text)
+    result = CliRunner().invoke(main, ["build", "--config", str(config), "-g", "0.02", "-o", str(tmp_path / "a.h5")])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and re.search(message, lines[0]), result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["build.toml"]
+
+
+def test_a_build_without_surface_energies_says_where_to_give_them(tmp_path):
+    config = tmp_path / "build.toml"
+    config.write_text("[agglomerate]\nn_particles = 30\n")
+    result = CliRunner().invoke(main, ["build", "--config", str(config), "-o", str(tmp_path / "a.h5")])
+    assert result.exit_code == 2
+    assert "give --surface-energy G [G ...] [J/m^2] (or surface_energies_j_m2 in [agglomerate] of --config)" in \
+        result.output
+
+
+def test_a_config_file_value_is_named_by_its_key(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text("[run]\nvelocity_m_s = -1.0\n")
+    with pytest.raises(InputError, match=r"\[run\] velocity_m_s must be positive \(m/s\), got -1.0"):
+        read_impact_config(config)
+
+
+@pytest.mark.parametrize("command, tables, reader", [
+    ("build", {"material", "model", "agglomerate"}, "read_build_config"),
+    ("impact", {"material", "model", "run"}, "read_impact_config"),
+])
+def test_config_defaults_for_a_command_is_a_config_file_it_reads(tmp_path, command, tables, reader):
+    from agglodem.settings import config_file
+
+    text = CliRunner().invoke(main, ["config", "defaults", "--for", command]).output
+    assert set(tomllib.loads(text)) == tables
+    path = tmp_path / "defaults.toml"
+    path.write_text(text)
+    values = getattr(config_file, reader)(path)
+    if command == "build":
+        assert {s.name for s in BUILD_SETTINGS} - set(values["preparation"]) == {"surface_energies"}  # required
+        assert values["preparation"]["n_particles"] == 5000 and values["preparation"]["seed"] == 0
+        assert "# surface_energies_j_m2 =" in text
+        assert tomllib.loads(text)["agglomerate"]["preparation"]["ramp_updates"] == 200

@@ -1,8 +1,9 @@
 """Command-line options made from the settings (agglodem.settings, docs/options.md).
 
 `setting_options(groups)` adds one option per setting of the groups, each defaulting to None
-("not given": the API's default applies); `given(kwargs, groups)` takes their values back out
-of a command's keyword arguments, checked, as {setting name: value}.
+("not given": a --config file's value or the API's default applies); `given(kwargs, groups)`
+takes their values back out of a command's keyword arguments, checked, as {setting name: value}.
+`settings=` adds settings that are in no group's list (`agglodem.settings.build`).
 """
 
 import click
@@ -31,26 +32,27 @@ def _option(s):
     return click.option(*decls, **kw)
 
 
-def _settings(groups, exclude=()):
-    return [s for s in by_group(*groups) if s.flag is not None and s.name not in exclude]
+def _settings(groups, exclude=(), settings=()):
+    return [s for s in (*settings, *by_group(*groups)) if s.flag is not None and s.name not in exclude]
 
 
-def setting_options(*groups, exclude=()):
-    """Decorator adding the options of the settings of `groups` (all but those in `exclude`)."""
+def setting_options(*groups, exclude=(), settings=()):
+    """Decorator adding the options of `settings` and of the settings of `groups` (all but those
+    in `exclude`)."""
 
     def decorate(func):
-        for s in reversed(_settings(groups, exclude)):
+        for s in reversed(_settings(groups, exclude, settings)):
             func = _option(s)(func)
         return func
 
     return decorate
 
 
-def given(kwargs, *groups, exclude=()):
-    """Pop the settings of `groups` from `kwargs`; {name: value} of those given, each checked
-    (InputError naming the flag, the range and the unit)."""
+def given(kwargs, *groups, exclude=(), settings=()):
+    """Pop `settings` and the settings of `groups` from `kwargs`; {name: value} of those given, each
+    checked (InputError naming the flag, the range and the unit)."""
     out = {}
-    for s in _settings(groups, exclude):
+    for s in _settings(groups, exclude, settings):
         value = kwargs.pop(s.name)
         if value is not None:
             out[s.name] = s.check(value, s.flag)

@@ -1,4 +1,5 @@
-"""`agglodem build --particles N --surface-energy G [G ...] --seed S --output PATH` (SPEC 7)."""
+"""`agglodem build --particles N --surface-energy G [G ...] --seed S --output PATH [--config build.toml]`
+(SPEC 7); beside each agglomerate file it writes X.build.toml, the settings that prepare it again."""
 
 import sys
 import time
@@ -7,6 +8,8 @@ from pathlib import Path
 import click
 
 from ..errors import AgglodemError, InputError
+from ..settings.build import N_PARTICLES, SEED, SURFACE_ENERGIES
+from ..settings.config_file import build_record_path
 from ._common import warnings_as_lines
 from ._settings import given, setting_options
 
@@ -43,28 +46,33 @@ def _line(label, m, wall):
 
 
 @click.command("build")
-@click.option("--particles", "-N", "n_particles", type=int, default=5000, show_default=True,
-              help="Number of primaries N.")
-@click.option("--surface-energy", "-g", "surface_energy", type=float, multiple=True, required=True,
-              help="gamma [J/m^2] in [0, 10]; more values may follow (--surface-energy 1e-7 1e-5 0.02 1).")
+@setting_options(settings=(N_PARTICLES,))
+@click.option("--surface-energy", "-g", "surface_energy", type=float, multiple=True,
+              help="gamma [J/m^2] in [0, 10]; more values may follow (--surface-energy 1e-7 1e-5 0.02 1). Required "
+                   "(here or as surface_energies_j_m2 in [agglomerate] of --config).")
 @click.argument("more_surface_energies", nargs=-1, type=float, metavar="[G ...]")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random insertion.")
+@setting_options(settings=(SEED,))
 @click.option("--output", "-o", type=click.Path(), required=True,
               help="Agglomerate file (one gamma) or folder (one gamma_<G>.h5 per gamma).")
 @click.option("--overwrite", is_flag=True, help="Replace existing agglomerate files.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None,
+              help="TOML file of settings: [material], [model], [agglomerate] and [agglomerate.preparation] as in a "
+                   "study file, plus surface_energies_j_m2 in [agglomerate]; flags override it (docs/options.md). "
+                   "The X.build.toml written beside an agglomerate file X.h5 prepares it again.")
 @setting_options("material", "wall", "model", "preparation")
 @click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
-def command(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress,
-            **kwargs):
+def command(surface_energy, more_surface_energies, output, overwrite, config_file, threads, progress, **kwargs):
     """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G.
 
-    Material, wall, contact-model and preparation settings are flags too (docs/options.md).
-    An agglomerate that does not hold together (the quiet check broke bonds) is not written,
-    and the command then ends with exit status 2.
+    Material, wall, contact-model and preparation settings are flags too, or keys of a --config
+    file (docs/options.md). Beside each agglomerate file X.h5 goes X.build.toml, every setting it
+    was prepared with: `agglodem build --config X.build.toml --output NEW.h5` prepares it again,
+    bit for bit. An agglomerate that does not hold together (the quiet check broke bonds) is not
+    written, and the command then ends with exit status 2.
     """
     with warnings_as_lines():
-        _build(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress, kwargs)
+        _build(surface_energy, more_surface_energies, output, overwrite, config_file, threads, progress, kwargs)
 
 
 def _not_holding(agglomerate, diameter):
@@ -83,17 +91,51 @@ def _not_holding(agglomerate, diameter):
     return f"gamma = {agglomerate.surface_energy:g} J/m^2 does not hold together ({why}): not written; {advice}"
 
 
-def _build(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress, kwargs):
+def _values(surface_energy, more_surface_energies, config_file, kwargs):
+    """{group: {name: value}} of the build: a --config file's values, each flag given in place;
+    the groups "material", "wall", "model" and "preparation" (N, seed, surface energies, diameter
+    and the `PreparationSettings` fields)."""
+    from ..settings.config_file import merge_given, read_build_config
+
+    flags = {"material": given(kwargs, "material"), "wall": given(kwargs, "wall"), "model": given(kwargs, "model"),
+             "preparation": given(kwargs, "preparation", settings=(N_PARTICLES, SEED))}
+    gammas = [*surface_energy, *more_surface_energies]
+    if gammas:
+        flags["preparation"][SURFACE_ENERGIES.name] = gammas  # checked by check_surface_energies
+    values = merge_given(read_build_config(config_file), flags) if config_file else flags
+    if SURFACE_ENERGIES.name not in values["preparation"]:
+        raise InputError("the surface energies are missing: give --surface-energy G [G ...] [J/m^2] "
+                         "(or surface_energies_j_m2 in [agglomerate] of --config)")
+    return values
+
+
+def _write_record(agglomerate, path):
+    """X.build.toml beside X.h5: the settings that prepare the agglomerate again, bit for bit."""
+    from .. import __version__
+    from ..io.atomic import atomic_write_text
+    from ..settings.config_file import build_config_text
+
+    record = build_record_path(path)
+    atomic_write_text(record, build_config_text(
+        agglomerate, header=f"agglodem {__version__}: the settings of {Path(path).name}; agglodem build --config "
+                            f"{record.name} --output NEW.h5 prepares it again, bit for bit"))
+
+
+def _build(surface_energy, more_surface_energies, output, overwrite, config_file, threads, progress, kwargs):
+    from ..settings.definitions import setting
     from ..settings.resolve import contact_model, material
     from ..setups.agglomerate import PreparationSettings, check_surface_energies, iter_family
 
-    gammas = [*surface_energy, *more_surface_energies]
     start = time.perf_counter()
     written, failed = [], []
     try:
-        materials, models = given(kwargs, "material", "wall"), given(kwargs, "model")
-        preparation = given(kwargs, "preparation")
-        diameter = preparation.pop("diameter", 5e-6)
+        values = _values(surface_energy, more_surface_energies, config_file, kwargs)
+        materials, models = {**values["material"], **values["wall"]}, values["model"]
+        preparation = values["preparation"]
+        gammas = preparation.pop(SURFACE_ENERGIES.name)
+        n_particles = preparation.pop(N_PARTICLES.name, N_PARTICLES.default)
+        seed = preparation.pop(SEED.name, SEED.default)
+        diameter = preparation.pop("diameter", setting("diameter").default)
         settings = PreparationSettings(**preparation)
         _, gammas = check_surface_energies(gammas)
         family = iter_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
@@ -111,10 +153,12 @@ def _build(n_particles, surface_energy, more_surface_energies, seed, output, ove
                 failed.append(_not_holding(agglomerate, diameter))
                 replaced = Path(path).exists()  # --overwrite was given: the earlier file is not this one
                 Path(path).unlink(missing_ok=True)
+                build_record_path(path).unlink(missing_ok=True)
                 click.echo(f"{line}, DOES NOT hold together: not written"
                            + (f" (the earlier {path} was removed)" if replaced else ""))
                 continue
             agglomerate.save(path)
+            _write_record(agglomerate, path)
             written.append(path)
             held = "holds together" if agglomerate.holds_together else "no adhesion: a loose packing"
             click.echo(f"{line}, {held} -> {path}")

@@ -38,6 +38,7 @@ Drawn with matplotlib's Agg canvas through `matplotlib.figure.Figure` (no pyplot
 
 from __future__ import annotations
 
+import io
 import math
 from collections import Counter
 from pathlib import Path
@@ -97,31 +98,50 @@ def _g(value):
 
 
 class StudyData:
-    """The table of a study folder, the study (None for a bare table) and its master curve."""
+    """The table of a study folder, the study (None for a bare table) and its master curve.
 
-    def __init__(self, study_dir):
-        from agglodem.sweeps.master_curve import fit_study, read_master_curve
-        from agglodem.sweeps.study import load_study, read_results, write_results
+    refresh: rewrite results.csv, results.parquet and master_curve.json from the point folders
+    (`agglodem plot`); False reads the same into memory and writes nothing (`agglodem report`).
+    A study folder that holds its table but no point folders (a published study, such as
+    docs/regime-map/) is read from its table, which is left as it is. `source` says which:
+    "points" or "table".
+    """
+
+    def __init__(self, study_dir, refresh=True):
+        from agglodem.sweeps.master_curve import fit_study, read_master_curve, study_master_curve
+        from agglodem.sweeps.study import load_study, read_results, results_table, write_results
 
         self.folder = Path(study_dir)
         if not self.folder.is_dir():
             raise InputError(f"{self.folder} is not a folder")
         self.study = None
+        self.source = "points"
+        has_table = any((self.folder / name).is_file() for name in ("results.parquet", "results.csv"))
         if (self.folder / "study.toml").is_file():
             self.study = load_study(self.folder / "study.toml")
-            self.table = write_results(self.study, self.folder)
-            self.master_curve = fit_study(self.folder, self.table, self.study)
+        if self.study is not None and ((self.folder / "points").is_dir() or not has_table):
+            if refresh:
+                self.table = write_results(self.study, self.folder)
+                self.master_curve = fit_study(self.folder, self.table, self.study)
+            else:
+                self.table = results_table(self.study, self.folder)
+                self.master_curve = study_master_curve(self.table, self.study)
         else:
+            self.source = "table"
             self.table = read_results(self.folder)
-            self.master_curve = read_master_curve(self.folder) or self._fit_bare()
+            self.master_curve = read_master_curve(self.folder)
+            if self.master_curve is None:
+                self.master_curve = (study_master_curve(self.table, self.study) if self.study is not None
+                                     else self._fit_bare(write=refresh))
 
-    def _fit_bare(self):
+    def _fit_bare(self, write=True):
         from agglodem.io.atomic import atomic_write_json
         from agglodem.sweeps.master_curve import fit_master_curve, select_for_fit
 
         used, _ = select_for_fit(self.table)
         result = fit_master_curve(used["delta"], used["damage_ratio"]) | {"excluded_regimes": ["pancaking"]}
-        atomic_write_json(self.folder / "master_curve.json", result)
+        if write:
+            atomic_write_json(self.folder / "master_curve.json", result)
         return result
 
     def fragments(self, row):
@@ -156,7 +176,17 @@ def plot_study(study_dir):
     data = StudyData(study_dir)
     out = data.folder / "figures"
     out.mkdir(exist_ok=True)
-    makers = {
+    written = []
+    for name, make in figure_makers().items():
+        path = out / name
+        _save(make(data), path)
+        written.append(path)
+    return written
+
+
+def figure_makers() -> dict:
+    """{file name: function of a `StudyData` returning its `Figure`}, in the order of `FIGURES`."""
+    return {
         "regime_map.png": regime_map_figure,
         "reproducibility.png": reproducibility_figure,
         "restitution.png": restitution_figure,
@@ -165,12 +195,14 @@ def plot_study(study_dir):
         "fragment_vertical_velocity.png": fragment_vertical_velocity_figure,
         "damage_ratio.png": damage_ratio_figure,
     }
-    written = []
-    for name, make in makers.items():
-        path = out / name
-        _save(make(data), path)
-        written.append(path)
-    return written
+
+
+def figure_png(fig) -> bytes:
+    """A figure as PNG bytes (for a page that embeds it)."""
+    FigureCanvasAgg(fig)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=DPI)
+    return buffer.getvalue()
 
 
 # --- Fig. 1 -------------------------------------------------------------------------------------
@@ -447,4 +479,4 @@ def damage_ratio_figure(data):
     return fig
 
 
-__all__ = ["plot_study", "FIGURES", "REGIME_STYLE", "StudyData"]
+__all__ = ["plot_study", "figure_makers", "figure_png", "FIGURES", "REGIME_STYLE", "StudyData"]

@@ -7,8 +7,15 @@ from __future__ import annotations
 
 import math
 
+from .build import BUILD_SETTINGS
 from .definitions import by_group
 from .schema import GROUPS
+
+
+def group_settings(group):
+    """The settings of `group` as docs/options.md and `agglodem config defaults` list them: those of
+    definitions.py, and for the preparation the build's own first (`agglodem.settings.build`)."""
+    return (*BUILD_SETTINGS, *by_group(group)) if group == "preparation" else by_group(group)
 
 _INTRO = """\
 # Settings
@@ -25,8 +32,18 @@ the study file's `[material]`, `[model]` and `[run]` tables with the same keys, 
 the settings a study sets otherwise: `velocity_m_s`, `rotation_seed`, `end_time_s`,
 `checkpoint_interval_s`, `threads`. Flags given beside `--config` override the file key by key.
 Every run folder holds `run.toml`, the settings the run resolved to; `--config DIR/run.toml` runs
-it again, bit for bit. `agglodem config defaults` prints every setting in this form, with its
-unit, allowed values and default (settings the run derives when omitted are commented out).
+it again, bit for bit.
+
+A **config file** for a build (`agglodem build --config build.toml --output PATH`) has the study
+file's `[material]`, `[model]`, `[agglomerate]` and `[agglomerate.preparation]` tables, and in
+`[agglomerate]` also `surface_energies_j_m2`, the list of γ to prepare (a study takes them from
+its `[axes]`). Flags override it key by key (`--surface-energy` replaces the whole list). Beside
+each agglomerate file `X.h5` the build writes `X.build.toml`, every setting it was prepared with;
+`agglodem build --config X.build.toml --output NEW.h5` prepares it again, bit for bit.
+
+`agglodem config defaults` prints every setting in this form, with its unit, allowed values and
+default (settings derived when omitted are commented out); `--for impact` or `--for build` prints
+only the tables of that command's config file, ready to edit.
 
 This file is written by `python -m agglodem.settings.docs > docs/options.md`; do not edit it.
 """
@@ -39,8 +56,10 @@ _NOTES = {
              "Without a name a model starts from \"thornton-yin\" at `agglodem build` and in a study, and "
              "from the agglomerate's model at `agglodem impact`. The options of a law that is not chosen "
              "are refused (docs/model.md).",
-    "preparation": "`agglodem build` takes these flags; in the study file they are in "
-                   "`[agglomerate.preparation]` (the diameter in `[agglomerate]`).",
+    "preparation": "`agglodem build` takes these flags; in the study file and a build config file they are "
+                   "in `[agglomerate.preparation]`, the number of primaries, the seed and the diameter in "
+                   "`[agglomerate]`. The surface energies are `--surface-energy G [G ...]` on the command line and "
+                   "`[agglomerate] surface_energies_j_m2` in a build config file (a study's `[axes]`).",
     "impact": "`agglodem impact` takes these flags; in the study file they are in `[run]`.",
 }
 
@@ -102,7 +121,7 @@ def options_markdown() -> str:
         lines += [f"## {title}", "", _NOTES[group], "",
                   "| setting | study file | CLI flag | unit | allowed | default | meaning |",
                   "|---|---|---|---|---|---|---|"]
-        for s in by_group(group):
+        for s in group_settings(group):
             toml = f"`[{s.table}] {s.toml}`" if s.toml else "–"
             flag = f"`{s.flag}`" + (f", `{s.short}`" if s.short else "") if s.flag else "–"
             if s.flag and s.kind == "bool":
@@ -115,45 +134,54 @@ def options_markdown() -> str:
     return "\n".join(lines)
 
 
-def defaults_toml() -> str:
+def defaults_toml(command: str | None = None) -> str:
     """`agglodem config defaults`: every setting as commented TOML, by table, with its unit,
-    allowed values and default; a setting without a default (derived by the run) is commented
-    out. The [material], [model] and [run] tables are an impact config file (`--config`)."""
+    allowed values and default; a setting without a default (derived when omitted) is commented
+    out. command "impact" or "build": only the tables of that command's config file (`--config`)."""
+    from .config_file import BUILD_TABLES, IMPACT_TABLES, config_key, config_only
     from .toml_text import _toml_value
 
-    lines = ["# agglodem settings: key = default  # [unit] allowed; meaning (docs/options.md)",
-             "# [material], [model] and [run] make a config file for `agglodem impact --config`",
-             "# a study file has the same tables, less the [run] keys marked config file only (docs/study.md).", ""]
+    wanted = {"impact": IMPACT_TABLES, "build": BUILD_TABLES, None: None}[command]
+    lines = ["# agglodem settings: key = default  # [unit] allowed; meaning (docs/options.md)"]
+    if command is None:
+        lines += ["# [material], [model] and [run] make a config file for `agglodem impact --config`;",
+                  "# [material], [model], [agglomerate] and [agglomerate.preparation] one for `agglodem build --config`;",
+                  "# a study file has the same tables, less the keys marked config file only (docs/study.md)."]
+    else:
+        lines.append(f"# a config file for `agglodem {command} --config` (docs/options.md)")
+    lines.append("")
     tables = {}
     for group in GROUPS:
-        for s in by_group(group):
+        for s in group_settings(group):
             tables.setdefault(s.table, []).append(s)
+    order = [t for t in tables if t != "agglomerate"]
+    if "agglomerate" in tables:  # [agglomerate] before its sub-table [agglomerate.preparation]
+        order.insert(order.index("agglomerate.preparation") if "agglomerate.preparation" in order else len(order),
+                     "agglomerate")
     cli_only = []
-    for table, settings in tables.items():
+    for table in order:
+        if wanted is not None and table not in wanted:
+            continue
         lines.append(f"[{table}]")
-        for s in settings:
-            if s.toml is None:
-                if table != "run":
-                    cli_only.append(s)
-                    continue
-                from .config_file import config_key  # a config file's own [run] keys
-
-                s_key, note_extra = config_key(s), " (config file only; a study sets it otherwise)"
-            else:
-                s_key, note_extra = s.toml, ""
+        for s in tables[table]:
+            if s.toml is None and not config_only(s):
+                cli_only.append(s)
+                continue
+            note_extra = " (config file only; a study sets it otherwise)" if config_only(s) else ""
             unit = f"[{s.unit}] " if s.unit else ""
             note = (f"{unit}{s.allowed()}; {s.doc}" + (f"; not given: {s.unset}" if s.unset else "")
                     + note_extra)
             if s.default is None or s.required or s.unset:  # not given means something of its own
-                lines.append(f"# {s_key} =  # {note}")
+                lines.append(f"# {config_key(s)} =  # {note}")
             else:
                 value = list(s.default) if isinstance(s.default, tuple) else s.default
-                lines.append(f"{s_key} = {_toml_value(value)}  # {note}")
+                lines.append(f"{config_key(s)} = {_toml_value(value)}  # {note}")
         lines.append("")
-    lines.append("# set on the command line (or, for a study, by its axes and [agglomerate]), not in these tables:")
-    for s in cli_only:
-        unit = f" [{s.unit}]" if s.unit else ""
-        lines.append(f"#   {s.flag or s.name}{unit}: {s.doc}")
+    if cli_only and command is None:
+        lines.append("# set on the command line (or, for a study, by its axes and [agglomerate]), not in these tables:")
+        for s in cli_only:
+            unit = f" [{s.unit}]" if s.unit else ""
+            lines.append(f"#   {s.flag or s.name}{unit}: {s.doc}")
     return "\n".join(lines) + "\n"
 
 

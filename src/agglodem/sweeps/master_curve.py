@@ -106,6 +106,14 @@ def select_for_fit(table, exclude_regimes=("pancaking",)):
 
 def fit_study(study_dir, table, study) -> dict:
     """Fit the study's results table and write STUDY_DIR/master_curve.json; returns the dict."""
+    result = study_master_curve(table, study)
+    atomic_write_json(Path(study_dir) / "master_curve.json", result)
+    return result
+
+
+def study_master_curve(table, study) -> dict:
+    """The master curve of a study's results table, with the regimes and points it leaves out
+    (`[analysis]` of the study), as master_curve.json holds it; writes nothing."""
     exclude = tuple(study.analysis.master_curve_exclude_regimes)
     used, left_out = select_for_fit(table, exclude)
     if used is None or len(used) == 0 or "damage_ratio" not in used:
@@ -118,7 +126,6 @@ def fit_study(study_dir, table, study) -> dict:
     result["excluded_regimes"] = list(exclude)
     result["n_excluded_by_regime"] = 0 if left_out is None else int(len(left_out))
     result["excluded_points"] = [] if left_out is None or len(left_out) == 0 else [str(p) for p in left_out["point"]]
-    atomic_write_json(Path(study_dir) / "master_curve.json", result)
     return result
 
 
@@ -130,4 +137,5 @@ def read_master_curve(study_dir) -> dict | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-__all__ = ["damage_model", "fit_master_curve", "fit_study", "read_master_curve", "select_for_fit", "FORMULAS"]
+__all__ = ["damage_model", "fit_master_curve", "fit_study", "read_master_curve", "select_for_fit", "study_master_curve",
+           "FORMULAS"]
