@@ -1,4 +1,4 @@
-"""The SPEC 11 named points at full scale (5000 primaries), side by side with the paper.
+"""The named points of the paper (docs/model.md#the-study) at full scale (5000 primaries), beside the paper.
 
     python examples/named_points.py --family DIR [--output runs/named] [--threads 2]
 
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import agglodem
 
-#: (gamma [J/m^2], V [m/s], what the paper reports) - SPEC 11 and the paper's section 3.
+#: (gamma [J/m^2], V [m/s], what the paper reports): docs/model.md#the-study and the paper's section 3.
 POINTS = [
     (1.0, 0.2, "rebound (Figs 3, 5)"),
     (1.0, 5.0, "rebound, lower COR (Figs 4, 5)"),
@@ -63,7 +63,7 @@ def main():
         print(f"gamma {gamma:g}, V {velocity:g}: {s['regime']} ({time.monotonic() - start:.0f} s)", flush=True)
         rows.append((gamma, velocity, paper, s))
     lines = [
-        "# SPEC 11 named points at full scale",
+        "# The paper's named points at full scale",
         "",
         "5000 primaries, one packing per family (`agglodem build --particles 5000 --surface-energy 1e-7 4e-5 "
         "0.02 1 --seed 0`), default impact settings (Table 2 time steps, end 200 us after first contact or "

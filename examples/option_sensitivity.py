@@ -1,10 +1,10 @@
-"""Which SPEC option moves an impact's outcome: one point, run once per option.
+"""Which contact-model option (docs/model.md#options) moves an impact's outcome: one point, run once per option.
 
     python examples/option_sensitivity.py --agglomerate runs/fam5000/gamma_0.02.h5 --velocity 1
         [--output runs/options] [--threads 1]
 
 The same prepared agglomerate is impacted with the default options and with each
-alternative of SPEC 3-5 (its bonds and history are kept; only the contact law changes
+alternative of docs/model.md#options (its bonds and history are kept; only the contact law changes
 from the impact on). Finished runs are reused, so the script can be stopped and rerun.
 """
 

@@ -24,7 +24,7 @@ SPEC_BOUNDS = {
     "jkr-key-points": [
         ("alpha/alpha_F", 1e-12),  # forward closed forms: exact up to rounding (SPEC 12)
         ("P/P_c", 1e-12),
-        ("SPEC table printed", 5e-7),  # the table prints 6 decimals: half a unit of the last
+        ("quoted table, printed", 5e-7),  # the table prints 6 decimals: half a unit of the last
         ("constant", 1e-12),
         ("tear-off root", 1e-15),  # one rounding of 6^(-1/3)
     ],
@@ -46,26 +46,26 @@ SPEC_BOUNDS = {
         ("plain velocity Verlet", 1e-10),  # the same integrator: rounding only
     ],
     "damped-restitution": [
-        ("SPEC value vs ODE", 5e-6),  # 5 printed decimals
+        ("quoted value vs ODE", 5e-6),  # 5 printed decimals
         ("Table 2", 1.5e-3),  # SPEC 12 at the Table-2 steps (28-173 steps per contact)
         (">= 500 steps", 1e-4),  # SPEC 12
     ],
     "sticking-undamped": [
         ("1.0348", 5e-5),  # printed digits
         ("1.84", 5e-3),
-        ("SPEC 0.357", 5e-4),
-        ("SPEC 0.4006", 5e-5),
+        ("quoted 0.357", 5e-4),
+        ("quoted 0.4006", 5e-5),
         ("measured V_s", 1e-3),  # bisection on V: the step error is ~ V dt / alpha_F = 2e-3 of W
         ("e at V = 2 V_s", 1e-3),  # SPEC 12
     ],
     "sticking-damped": [
         ("1.1512 vs ODE", 5e-5),  # printed digits
-        ("SPEC 0.411", 5e-4),
+        ("quoted 0.411", 5e-4),
         ("bisection", 2e-3),  # SPEC 12 regression tolerance
         ("e at V", 2e-3),  # SPEC 12 regression tolerance
     ],
     "delta-scaling": [
-        ("SPEC 12.77", 5e-3),  # printed digits
+        ("quoted 12.77", 5e-3),  # printed digits
         ("closed form", 1e-12),  # the same algebra, rounding only
         ("independent of V", 1e-12),
     ],
@@ -81,7 +81,7 @@ SPEC_BOUNDS = {
         ("after completion", 1e-12),  # the sliding limit rescales exactly
     ],
     "sliding-criteria": [
-        ("SPEC 1.7151", 5e-5),  # printed digits
+        ("quoted 1.7151", 5e-5),  # printed digits
         ("vs mpmath", 1e-13),
         ("is Eq. 8", 1e-13),
         ("is Eq. 7", 1e-10),  # evaluated 1e-12 below the switch

@@ -4,9 +4,9 @@ Public API (SI units throughout):
   Material, ContactOptions        - material (paper Table 2 defaults) and model options
   Simulation, DomainBox           - a DEM simulation of JKR spheres and a wall at z = 0
   build_agglomerate, build_family, load_agglomerate, Agglomerate
-                                  - the paper's preparation procedure (SPEC 7)
+                                  - the paper's preparation procedure (docs/preparation.md)
   impact, ImpactSettings, load_result
-                                  - a normal impact, measured and classified (SPEC 8-10)
+                                  - a normal impact, measured and classified (docs/model.md#impact-runs to #regimes)
 """
 
 __version__ = "0.1.0"

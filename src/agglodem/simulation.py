@@ -1,6 +1,6 @@
 """`Simulation`: particle state, contact history and the run loop (public API).
 
-Units: SI throughout (m, s, kg, N). The wall is the plane z = 0 (SPEC 1).
+Units: SI throughout (m, s, kg, N). The wall is the plane z = 0 (docs/model.md#conventions).
 """
 
 from __future__ import annotations
@@ -61,31 +61,33 @@ def _say_if_compiling():
 
 def check_time_step(dt, rayleigh, label="dt"):
     """`dt` [s] as a float if it is positive, finite and at most the Rayleigh time `rayleigh` [s]
-    (SPEC 6), else InputError saying the limit (`Simulation.dt`; a study checks its [run] dt_s so)."""
+    (docs/model.md#motion-and-time-step), else InputError saying the limit (`Simulation.dt`; a study checks
+    its [run] dt_s so)."""
     value = float(dt)
     if not (value > 0 and math.isfinite(value)):
         raise InputError(f"{label} must be positive, got {dt!r}")
     if value > rayleigh:
         raise InputError(
-            f"{label} = {value:.3e} s exceeds the Rayleigh time {rayleigh:.3e} s (SPEC 6): "
+            f"{label} = {value:.3e} s exceeds the Rayleigh time {rayleigh:.3e} s (docs/model.md#motion-and-time-step): "
             f"use dt <= {rayleigh:.3e} s (the paper uses 0.02-0.25 of it)")
     return value
 
 
 class StabilityWarning(UserWarning):
-    """The time step resolves a contact's period with fewer than ~10 steps (SPEC 6)."""
+    """The time step resolves a contact's period with fewer than ~10 steps (docs/model.md#motion-and-time-step)."""
 
 
 @dataclass(frozen=True)
 class DomainBox:
-    """Axis-aligned box [m]: particles leaving it are taken out of the force loop (SPEC 2, 8)."""
+    """Axis-aligned box [m]: particles leaving it are taken out of the force loop (docs/model.md#impact-runs)."""
 
     lo: tuple[float, float, float]
     hi: tuple[float, float, float]
 
     @classmethod
     def around(cls, centre_xy, half_width=0.5e-3, height=1.0e-3):
-        """SPEC 2 domain: |x - x_c|, |y - y_c| <= half_width, 0 <= z <= height."""
+        """The impact domain |x - x_c|, |y - y_c| <= half_width, 0 <= z <= height
+        (docs/model.md#material-and-defaults)."""
         cx, cy = centre_xy
         return cls((cx - half_width, cy - half_width, 0.0), (cx + half_width, cy + half_width, height))
 
@@ -135,7 +137,7 @@ class Simulation:
     options: `ContactOptions` of the default model (give a model or options, not both);
     skin [m]: Verlet skin (default 0.2 of the smallest radius; results do not depend on it).
     contacts: history to start from (a dict as returned by `contact_state()`), else
-    every pair with alpha >= 0 starts bonded (SPEC 3).
+    every pair with alpha >= 0 starts bonded (docs/model.md#normal-contact).
     """
 
     def __init__(self, positions, radii, velocities, material, *, angular_velocities=None, wall=True,
@@ -209,7 +211,7 @@ class Simulation:
     # -- parameters that a stage may change --------------------------------
     @property
     def dt(self) -> float:
-        """Time step [s]; may be changed between runs (SPEC 6 limits apply)."""
+        """Time step [s]; may be changed between runs (the limits of docs/model.md#motion-and-time-step apply)."""
         return self._dt
 
     @dt.setter
@@ -259,7 +261,7 @@ class Simulation:
         self.n_rebuilds += 1
 
     def _start_stage(self):
-        """Accelerations for the first half kick, and the SPEC 6 resolution warning."""
+        """Accelerations for the first half kick, and the time-step resolution warning."""
         bad, _ = evaluate_forces(
             self.positions, self.velocities, self.angular_velocities, self.acc, self.ang_acc, self.radii,
             self.masses, self.inertias, self.active, self.pair_i, self.pair_j, self.pair_hf, self.pair_hi,
@@ -278,7 +280,8 @@ class Simulation:
         if self.dt > 0.1 * period:
             warnings.warn(
                 f"dt = {self.dt:.3e} s resolves the stiffest contact period {period:.3e} s with "
-                f"{period / self.dt:.1f} steps (fewer than 10, SPEC 6); consider dt <= {0.1 * period:.3e} s",
+                f"{period / self.dt:.1f} steps (fewer than 10, docs/model.md#motion-and-time-step); "
+                f"consider dt <= {0.1 * period:.3e} s",
                 StabilityWarning, stacklevel=3)
 
     def _max_contact_stiffness(self):
@@ -373,7 +376,7 @@ class Simulation:
 
     @property
     def bond_break_events(self) -> int:
-        """Number of bond-break events since the start (SPEC 9)."""
+        """Number of bond-break events since the start (docs/model.md#measurements)."""
         return self._dropped_breaks + int(self.pair_hi[:, BREAKS].sum())
 
     def kinetic_energy(self):

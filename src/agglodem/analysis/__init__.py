@@ -1,4 +1,5 @@
-"""Analysis of impact states: fragments, measurements, regimes, impact tracking (SPEC 8-10).
+"""Analysis of impact states: fragments, measurements, regimes, impact tracking
+(docs/model.md#impact-runs to #regimes).
 
 Reads state arrays only; never integrates.
 """

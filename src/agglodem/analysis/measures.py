@@ -1,4 +1,4 @@
-"""Scalar measurements of an impact state (SPEC 9).
+"""Scalar measurements of an impact state (docs/model.md#measurements).
 
 Coordination number, broken-off and primary-particle fractions, damage ratio, the
 dimensionless group Delta (Eq. 11), normalised vertical velocity, kinetic energies,
@@ -16,7 +16,7 @@ from agglodem.errors import InputError
 
 
 def coordination_number(n_particles, bond_i, bond_j, members=None):
-    """Mean number of bonded contacts per particle over `members` (SPEC 9).
+    """Mean number of bonded contacts per particle over `members` (docs/model.md#measurements).
 
     members: None (all N particles), an (N,) bool mask or an array of indices.
     A bond counts for a member whatever the other end, so the coordination number of
@@ -30,7 +30,8 @@ def coordination_number(n_particles, bond_i, bond_j, members=None):
 
 
 def bond_overlaps(positions, radii, bond_i, bond_j):
-    """Overlap alpha = R_i + R_j - |x_j - x_i| [m] of each bonded pair (SPEC 1); < 0 while stretched."""
+    """Overlap alpha = R_i + R_j - |x_j - x_i| [m] of each bonded pair, < 0 while stretched
+    (docs/model.md#conventions)."""
     positions = np.asarray(positions, dtype=np.float64)
     radii = np.asarray(radii, dtype=np.float64)
     bond_i, bond_j = _bond_arrays(radii.size, bond_i, bond_j)
@@ -39,19 +40,19 @@ def bond_overlaps(positions, radii, bond_i, bond_j):
 
 
 def broken_off_fraction(labels):
-    """f_b = 1 - N_largest/N, with the largest fragment labelled 0 (SPEC 9)."""
+    """f_b = 1 - N_largest/N, with the largest fragment labelled 0 (docs/model.md#measurements)."""
     sizes = fragment_sizes(labels)
     return float(1.0 - sizes[0] / np.size(labels))
 
 
 def primary_fraction(labels):
-    """N_size1/N: fraction of all particles that are lone primaries (SPEC 9)."""
+    """N_size1/N: fraction of all particles that are lone primaries (docs/model.md#measurements)."""
     labels = np.asarray(labels, dtype=np.int64)
     return float(np.count_nonzero(fragment_sizes(labels)[labels] == 1) / labels.size)
 
 
 def damage_ratio(bonds_at_impact, bonds_now):
-    """Fraction of the bonds present at impact that are not bonded now (SPEC 9).
+    """Fraction of the bonds present at impact that are not bonded now (docs/model.md#measurements).
 
     bonds_at_impact, bonds_now: (bond_i, bond_j) pairs of index arrays. A pair bonded at
     impact and bonded again now counts as unbroken; bonds formed since the impact are
@@ -80,7 +81,7 @@ def _sorted_unique(keys):
 
 
 def delta_parameter(density, radius, youngs_modulus, velocity, surface_energy):
-    """Delta = rho R^(5/3) E^(2/3) V^2 / gamma^(5/3) (SPEC 9, Eq. 11), dimensionless.
+    """Delta = rho R^(5/3) E^(2/3) V^2 / gamma^(5/3) (docs/model.md#measurements, Eq. 11), dimensionless.
 
     density rho [kg/m^3], primary radius R [m], Young's modulus E [Pa],
     impact velocity V [m/s], surface energy gamma [J/m^2].
@@ -89,9 +90,9 @@ def delta_parameter(density, radius, youngs_modulus, velocity, surface_energy):
 
 
 def normalised_vertical_velocity(velocities, masses, impact_speed, members=None):
-    """Mean v_z over `members` divided by the impact speed V [m/s] (SPEC 9).
+    """Mean v_z over `members` divided by the impact speed V [m/s] (docs/model.md#measurements).
 
-    masses None gives the plain mean over particles, as SPEC 9 states it; with masses
+    masses None gives the plain mean over particles (docs/model.md#measurements); with masses
     [kg] the mean is mass-weighted (the centre-of-mass v_z). The two agree for
     identical primaries. members: None (all), an (N,) bool mask or indices.
     """
@@ -105,7 +106,7 @@ def normalised_vertical_velocity(velocities, masses, impact_speed, members=None)
 
 
 def kinetic_energies(velocities, angular_velocities, masses, radii, members=None):
-    """Total translational and rotational kinetic energy [J] over `members` (SPEC 1, 6).
+    """Total translational and rotational kinetic energy [J] over `members` (docs/model.md#conventions).
 
     Translational sum(m v^2)/2, rotational sum(I omega^2)/2 with I = 2 m R^2/5.
     velocities [m/s], angular_velocities [rad/s]: (N, 3); masses [kg], radii [m]: (N,).
@@ -130,7 +131,7 @@ def centre_of_mass_velocity(velocities, masses, members=None):
 
 
 class ForceNetworkSlice(NamedTuple):
-    """Particles and bonds of a centre slice normal to y (SPEC 9, paper Figs 3, 4, 9)."""
+    """Particles and bonds of a centre slice normal to y (docs/model.md#measurements, paper Figs 3, 4, 9)."""
 
     particles: np.ndarray
     """Indices of the particles whose centres lie in the slice."""
@@ -145,7 +146,7 @@ class ForceNetworkSlice(NamedTuple):
 def force_network_slice(
     positions, radii, bond_i, bond_j, bond_force, particle_force_magnitude, centre, thickness=None
 ):
-    """Force network of the slice |y - y_c| <= thickness/2 through `centre` (SPEC 9).
+    """Force network of the slice |y - y_c| <= thickness/2 through `centre` (docs/model.md#measurements).
 
     positions [m] (N, 3); radii [m] (N,); bond_force: elastic normal force P [N] of
     each bond, positive when compressive; particle_force_magnitude: (N,) total contact

@@ -1,4 +1,4 @@
-"""The five post-impact regimes and the rule that assigns one (SPEC 10, paper section 3)."""
+"""The five post-impact regimes and the rule that assigns one (docs/model.md#regimes, paper section 3)."""
 
 import math
 from enum import StrEnum
@@ -7,7 +7,7 @@ from agglodem.errors import InputError
 
 
 class Regime(StrEnum):
-    """Post-impact regime of an agglomerate (SPEC 10)."""
+    """Post-impact regime of an agglomerate (docs/model.md#regimes)."""
 
     REBOUND = "rebound"
     VIBRATION = "vibration"
@@ -26,22 +26,22 @@ def classify_regime(
     pancake_apex_m=5e-6,
     shatter_fraction=0.9,
 ):
-    """Regime of SPEC 10 from end-of-run quantities.
+    """The regime (docs/model.md#regimes) from end-of-run quantities.
 
-    broken_off_fraction: f_b at the end (SPEC 9).
+    broken_off_fraction: f_b at the end (docs/model.md#measurements).
     first_flight_apex_m: apex [m] of the intact agglomerate's first flight after the
         impact, None or NaN when it never left the wall.
     left_domain: the intact agglomerate left the domain.
     largest_touches_wall: the largest fragment touches the wall at the end.
     largest_apex_m: apex [m] of the largest fragment at the end (NaN while touching).
     domain_height_m: H [m]; pancake_apex_m: one primary diameter 2R [m] (default for
-        R = 2.5 um); shatter_fraction: the 0.9 of SPEC 10.
+        R = 2.5 um); shatter_fraction: the 0.9 of the shattering rule.
 
     f_b == 0: rebound if the first-flight apex is >= H or the agglomerate left the
     domain, else vibration (including never leaving the wall). f_b > shatter_fraction:
     shattering (f_b exactly 0.9 is not). Otherwise pancaking if the largest fragment
     touches the wall or its apex is < pancake_apex_m, else fragmentation. The apex is
-    the height of the lowest surface at the top of the flight (SPEC 10), so "an apex
+    the height of the lowest surface at the top of the flight (docs/model.md#regimes), so "an apex
     below one primary diameter above the wall" reads apex < pancake_apex_m, strictly:
     a fragment whose lowest surface rises exactly 2R clear of the wall has fragmented.
     """

@@ -1,4 +1,5 @@
-"""Impact bookkeeping from sampled states: COR, first flight, wall impacts, steady state (SPEC 8-10).
+"""Impact bookkeeping from sampled states: COR, first flight, wall impacts, steady state
+(docs/model.md#impact-runs to #regimes).
 
 The run loop calls `ImpactTracker.update` every sample interval with the current
 state; the tracker never integrates. Sampling is discrete, so every event is seen at
@@ -8,7 +9,7 @@ the first sample after it happens:
 - lift-off: the first later sample at which no active particle touches the wall and the
   centre of mass moves away from it. If the agglomerate is intact there (broken-off
   fraction 0), COR = v_z,com/V and the apex of its first flight, z_low + v_z,com^2/(2g),
-  are taken at that sample (SPEC 9, 10). A loss of contact with the centre of mass moving
+  are taken at that sample (docs/model.md#impact-runs). A loss of contact with the centre of mass moving
   towards the wall (particles bouncing off it mid-impact), or one back on the wall within
   min(half its ballistic time 2 v_z/g, W), is a bounce or a hop, not a lift-off: the
   next loss of contact is looked at afresh, and the COR stays null if none is a lift-off.
@@ -18,8 +19,8 @@ the first sample after it happens:
   a flight invariant and not affected. A contact shorter than the sample interval can
   be missed altogether.
 
-Steady state (SPEC 8): `decided` says whether the outcome is settled, i.e. whether the
-regime of SPEC 10 and the fragment partition can no longer change. No rule can be proved
+Steady state (docs/model.md#impact-runs): `decided` says whether the outcome is settled, i.e. whether
+the regime (docs/model.md#regimes) and the fragment partition can no longer change. No rule can be proved
 from sampled kinematics alone, because the tracker cannot see the elastic energy stored
 in the bonds; the rules are therefore conservative, and each needs its state to have
 held at every sample, with the fragment partition unchanged, for the settling window
@@ -27,12 +28,12 @@ held at every sample, with the fragment partition unchanged, for the settling wi
 
 1. Every particle has left the domain: nothing can change. Or the intact agglomerate
    has started to leave it (a particle left while it was intact at this or the previous
-   sample): rebound by SPEC 10, and particles outside no longer interact. Bonds cut
+   sample): rebound (docs/model.md#regimes), and particles outside no longer interact. Bonds cut
    across the domain boundary as it leaves do not count as breakage: the regime and
    `result` use f_b = 0 from then on. Neither case needs the window.
 2. Each body (fragment with a particle in the domain) is either *leaving* or *staying*.
    A leaving body touches no wall and its ballistic path leaves the domain before it
-   comes back to the wall: moving up with apex >= H (SPEC 10), or, with
+   comes back to the wall: moving up with apex >= H (docs/model.md#regimes), or, with
    `domain_half_width_m`, crossing a side first. Every other body stays.
 3. The staying bodies are at rest: their kinetic energy (translation, plus rotation when
    angular velocities are given) plus the potential energy M g z_low of the staying
@@ -80,12 +81,13 @@ from agglodem.errors import InputError
 
 
 class ImpactTracker:
-    """Follows one impact through sampled states (SPEC 8-10).
+    """Follows one impact through sampled states (docs/model.md#impact-runs to #regimes).
 
     impact_speed: V [m/s]; domain_height_m: H [m]; domain_half_width_m: half width [m] of
     the domain around x = y = 0 (None: bodies leaving through a side are not foreseen);
     gravity: g [m/s^2]; pancake_apex_m: one primary diameter [m]; shatter_fraction: the 0.9
-    of SPEC 10; energy_fraction: f of the settling floor f max(m V^2/2, m g R) per particle;
+    of the shattering rule (docs/model.md#regimes); energy_fraction: f of the settling floor
+    f max(m V^2/2, m g R) per particle;
     settle_time_s: the settling window W [s]; bond_energy_j: the work W_b [J] to break one
     bond (None: rule 3b off). See the module docstring for the rules.
     """
@@ -214,7 +216,7 @@ class ImpactTracker:
         return self._partition_since
 
     def regime(self):
-        """Regime of SPEC 10 for the latest sample taken as the end state."""
+        """The regime (docs/model.md#regimes) of the latest sample taken as the end state."""
         s = self._sample
         if s is None:
             raise InputError("regime() needs at least one sample; call update() first")
@@ -230,7 +232,7 @@ class ImpactTracker:
         )
 
     def result(self):
-        """Impact record (SPEC 9, 10); None marks a quantity not (yet) observed.
+        """Impact record (docs/model.md#measurements, #regimes); None marks a quantity not (yet) observed.
 
         cor: v_z,com/V of the intact agglomerate at lift-off; first_flight_apex_m [m];
         n_wall_impacts: flight-to-contact transitions of the largest fragment, the first
@@ -251,10 +253,10 @@ class ImpactTracker:
         }
 
     def restitution(self):
-        """(cor, note): the COR of SPEC 9 where the intact agglomerate lifted off, else (None, why).
+        """(cor, note): the COR (docs/model.md#impact-runs) where the intact agglomerate lifted off, else (None, why).
 
         Losing contact with the wall is not lifting off: during the impact, and on the wall at
-        low V, particles bounce off the wall while the agglomerate stays (SPEC 9's "first
+        low V, particles bounce off the wall while the agglomerate stays (a literal "first
         instant at which no particle touches" then falls mid-impact). A loss of contact is a
         lift-off when the centre of mass moves away from the wall (v_z > 0) and the flight
         lasts at least half of its ballistic time 2 v_z/g or the settling window, whichever

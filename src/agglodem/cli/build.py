@@ -1,4 +1,4 @@
-"""`agglodem build --particles N --surface-energy G [G ...] --seed S --output PATH` (SPEC 7)."""
+"""`agglodem build --particles N --surface-energy G [G ...] --seed S --output PATH` (docs/preparation.md)."""
 
 import sys
 import time
@@ -57,7 +57,7 @@ def _line(label, m, wall):
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
 def command(n_particles, surface_energy, more_surface_energies, seed, output, overwrite, threads, progress,
             **kwargs):
-    """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G.
+    """Prepare agglomerates (docs/preparation.md): one packing, then one gamma-ramped agglomerate per G.
 
     Material, wall, contact-model and preparation settings are flags too (docs/options.md).
     An agglomerate that does not hold together (the quiet check broke bonds) is not written,

@@ -19,7 +19,8 @@ def _interrupt(signum, frame):
 @click.option("--output", "-o", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Study folder (created; rerun the same command there to continue).")
 @click.option("--preset", type=click.Choice(["default", "quick"]), default=None,
-              help="Start from a preset: default (SPEC 11 grid, 5000 primaries) or quick (250 primaries, 3 x 3).")
+              help="Start from a preset: default (the paper's Fig. 1 grid, 5000 primaries) or quick "
+                   "(250 primaries, 3 x 3).")
 @click.option("--workers", "-w", type=click.IntRange(min=1), default=None,
               help="Worker processes of the local Dask cluster, one point each (default: one per core).")
 @click.option("--scheduler", type=str, default=None,
@@ -28,7 +29,7 @@ def _interrupt(signum, frame):
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bar over points.")
 @report_errors
 def command(study_file, output, preset, workers, scheduler, dry_run, progress):
-    """Run a regime-map study (SPEC 11): one impact per (gamma, V, rotation) on Dask, one table."""
+    """Run a regime-map study (docs/study.md): one impact per (gamma, V, rotation) on Dask, one table."""
     from ..sweeps.study import check_study, is_finished, load_study, point_dir, run_study
 
     study = load_study(study_file, preset=preset)  # checks every value, and what each point would refuse

@@ -1,4 +1,4 @@
-"""`agglodem verify`: run the SPEC 12 verification cases and report (exit 1 if any fails)."""
+"""`agglodem verify`: run the verification cases (docs/model.md#verification) and report (exit 1 if any fails)."""
 
 import json
 import math
@@ -21,7 +21,7 @@ def _fmt(x):
               help="Run only cases whose id contains ID (repeatable); see --list.")
 @click.option("--list", "list_cases", is_flag=True, help="List the case ids and exit.")
 def command(as_json, quick, cases, list_cases):
-    """Check the contact laws and the engine against theory (SPEC 12).
+    """Check the contact laws and the engine against theory (docs/model.md#verification).
 
     Prints, per compared number: the case, the expected and measured values, the
     error (relative or absolute, as the case states) against its tolerance, and

@@ -1,4 +1,4 @@
-"""Figures of one impact run folder (SPEC 9; paper Figs 3, 4, 6, 8, 9, 12).
+"""Figures of one impact run folder (docs/model.md#measurements; paper Figs 3, 4, 6, 8, 9, 12).
 
 `plot_run(run_dir, times=None)` reads summary.json, timeseries.h5 and snapshots/snapshot_NNNN.h5
 (whichever exist) and writes into run_dir/figures/, each file under a temporary name that is
@@ -13,7 +13,7 @@ then renamed (`agglodem.io.atomic.atomic_path`):
                           particles grey, other fragments in other colours: Figs 8a, 12a.
   force_network_NNNN.png  the force network of snapshot NNNN: Figs 3, 4, 9.
 
-Force-network conventions (SPEC 9 "a centre slice two primary diameters thick"):
+Force-network conventions (docs/model.md#measurements: "a centre slice two primary diameters thick"):
 - The slice holds the particles whose centres satisfy |y - y_c| <= 2 R, R the mean primary
   radius: a slab two primary diameters thick in total
   (`agglodem.analysis.measures.force_network_slice` with its default thickness 4 R). A bond is
@@ -168,7 +168,7 @@ def network_slice(snapshot_arrays, centre):
 
 
 def mean_coordination(snapshot_arrays):
-    """Mean coordination number 2 B / N over all particles (SPEC 9)."""
+    """Mean coordination number 2 B / N over all particles (docs/model.md#measurements)."""
     n = np.asarray(snapshot_arrays["radii"]).size
     return 2.0 * np.asarray(snapshot_arrays["bond_i"]).size / n if n else math.nan
 

@@ -52,7 +52,7 @@ from agglodem.io.atomic import atomic_path
 
 DPI = 150
 
-#: Marker and colour of each regime (SPEC 10), in the order of the legend.
+#: Marker and colour of each regime (docs/model.md#regimes), in the order of the legend.
 REGIME_STYLE = {
     "rebound": ("o", "#1f77b4"),
     "vibration": ("s", "#2ca02c"),

@@ -1,6 +1,6 @@
 """Config files for one impact: `agglodem impact --config run.toml`, and the run folder's `run.toml`.
 
-A config file has the study file's tables and keys (docs/options.md, "TOML" column):
+A config file has the study file's tables and keys (the "study file" column of docs/options.md):
 [material] (material and wall settings), [model] (contact model) and [run] (impact run
 settings), and, only here, the [run] settings a study sets otherwise: `velocity_m_s` (a
 study's axis), `rotation_seed`, `end_time_s`, `checkpoint_interval_s`, `threads`.

@@ -1,4 +1,4 @@
-"""Agglomerate preparation (SPEC 7, paper 2.2) and agglomerate files.
+"""Agglomerate preparation (docs/preparation.md, paper 2.2) and agglomerate files.
 
 Stages, gravity and the wall off throughout (docs/preparation.md gives the reasons and the
 measured figures):
@@ -16,9 +16,9 @@ measured figures):
    the residual threshold (`residual_kinetic_energy_threshold`);
 5. quiet check: no pull, no drag, no gravity; the agglomerate must keep all its bonds.
 
-Measures (SPEC 7 item 4): R_g is the RMS distance of the particle centres from their
+Measures (docs/preparation.md#measures): R_g is the RMS distance of the particle centres from their
 centroid, R_agg = sqrt(5/3) R_g, D = 2 R_agg, phi = sum(R_i^3) / R_agg^3; the mean
-coordination number is 2 (bonded pairs) / N, stretched bonds included (SPEC 9).
+coordination number is 2 (bonded pairs) / N, stretched bonds included (docs/model.md#measurements).
 
 An `Agglomerate` saves to an HDF5 file (kind "agglomerate") that reloads exactly and from
 which `Agglomerate.simulation()` restarts with every bond and its tangential state.
@@ -59,7 +59,7 @@ LAYOUT_VERSION = 1
 #: same fractions of its Rayleigh time (as `physics.materials.default_time_step`).
 TABLE2_STEPS_S = tuple(dt for _, dt in TABLE2_TIME_STEPS)
 
-#: Energy of one bond cycle in units of P_c alpha_F (SPEC 12).
+#: Energy of one bond cycle in units of P_c alpha_F (docs/model.md#normal-contact).
 BOND_ENERGY_FACTOR = 0.935503
 
 _CONTACT_KEYS = ("pair_i", "pair_j", "history_f", "history_i", "wall_history_f", "wall_history_i")
@@ -73,7 +73,7 @@ class PreparationWarning(UserWarning):
 
 @dataclass(frozen=True, kw_only=True)
 class PreparationSettings:
-    """How an agglomerate is prepared (SPEC 7); SI units. Defaults: docs/preparation.md.
+    """How an agglomerate is prepared; SI units. Stages and defaults: docs/preparation.md.
 
     insertion_solid_fraction: phi_0 of the insertion sphere, radius R (N/phi_0)^(1/3) [-]
       (0.228: 70 um for 5000 primaries of 5 um, as the LAMMPS reference).
@@ -131,19 +131,19 @@ class PreparationSettings:
 
 
 def agglomerate_radius(positions):
-    """R_agg = sqrt(5/3) R_g [m], R_g the RMS distance of the centres from their centroid (SPEC 7)."""
+    """R_agg = sqrt(5/3) R_g [m], R_g the RMS distance of the centres from their centroid (docs/preparation.md)."""
     x = np.asarray(positions, dtype=np.float64)
     r_g = math.sqrt(float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1))))
     return math.sqrt(5.0 / 3.0) * r_g
 
 
 def solid_fraction(positions, radii):
-    """phi = sum(R_i^3) / R_agg^3 (SPEC 7; N R^3 / R_agg^3 for equal primaries)."""
+    """phi = sum(R_i^3) / R_agg^3 (docs/preparation.md; N R^3 / R_agg^3 for equal primaries)."""
     return float(np.sum(np.asarray(radii, dtype=np.float64) ** 3)) / agglomerate_radius(positions) ** 3
 
 
 def _measures(positions, radii, bond_i, bond_j):
-    """D [m], phi, mean coordination, bonds and fragments of a state (SPEC 7, 9)."""
+    """D [m], phi, mean coordination, bonds and fragments of a state (docs/preparation.md#measures)."""
     n = radii.size
     r_agg = agglomerate_radius(positions)
     labels = fragment_labels(n, bond_i, bond_j)
@@ -164,7 +164,8 @@ def _sim_measures(sim):
 
 
 def bond_cycle_energy(surface_energy, radius, material: Material):
-    """W = 0.935503 P_c alpha_F [J]: work to break one bond of two primaries of `radius` (SPEC 12)."""
+    """W = 0.935503 P_c alpha_F [J]: work to break one bond of two primaries of `radius`
+    (docs/model.md#normal-contact)."""
     params = pair_parameters(material, surface_energy)
     r_red = 0.5 * radius
     p_c = pull_off_force(surface_energy, r_red)
@@ -174,7 +175,7 @@ def bond_cycle_energy(surface_energy, radius, material: Material):
 def preparation_time_step(surface_energy, radius, material: Material, min_steps_per_period=25.0):
     """Largest Table 2 step [s] resolving the zero-load bond period with `min_steps_per_period`.
 
-    Period 2 pi sqrt(m*/k_n(a0)), k_n(a0) = 1.2 E* a0 (SPEC 3, 6), for two primaries of
+    Period 2 pi sqrt(m*/k_n(a0)), k_n(a0) = 1.2 E* a0 (docs/model.md#normal-contact), for two primaries of
     `radius`. gamma = 1 gives 5.3e-9 s (33.5 steps; 13.7 at 1.3e-8 s), gamma <= 0.2 1.3e-8 s.
     """
     scale = rayleigh_time(radius, material.density, material.youngs_modulus, material.poisson_ratio)
@@ -198,14 +199,14 @@ def preparation_time_step(surface_energy, radius, material: Material, min_steps_
 
 @dataclass(eq=False)
 class Agglomerate:
-    """A prepared agglomerate (SPEC 7): state, bonds with tangential history, provenance.
+    """A prepared agglomerate (docs/preparation.md): state, bonds with tangential history, provenance.
 
     positions [m], velocities [m/s], angular_velocities [rad/s]: (N, 3); radii [m]: (N,).
     contacts: `Simulation.contact_state()` (pair_i, pair_j, history_f, history_i,
     wall_history_f, wall_history_i). surface_energy: gamma [J/m^2] it was prepared with;
     material: with that gamma; model: the `ContactModel` (options: its options); seed: of the insertion.
     settings: the `PreparationSettings`; packing: measures after the pull, before the ramp
-    (where SPEC 7's targets apply); log: one dict per stage (simulated time, steps, wall
+    (where the targets of docs/preparation.md apply); log: one dict per stage (simulated time, steps, wall
     time, dt, KE/particle, D, phi, coordination, bonds, breaks). Equality is exact.
     """
 
@@ -245,17 +246,17 @@ class Agglomerate:
 
     @property
     def diameter(self) -> float:
-        """Agglomerate diameter D = 2 sqrt(5/3) R_g [m] (SPEC 7)."""
+        """Agglomerate diameter D = 2 sqrt(5/3) R_g [m] (docs/preparation.md)."""
         return 2.0 * agglomerate_radius(self.positions)
 
     @property
     def solid_fraction(self) -> float:
-        """phi = sum(R_i^3) / R_agg^3 (SPEC 7)."""
+        """phi = sum(R_i^3) / R_agg^3 (docs/preparation.md)."""
         return solid_fraction(self.positions, self.radii)
 
     @property
     def coordination_number(self) -> float:
-        """Mean bonded contacts per particle, 2 B / N (SPEC 9)."""
+        """Mean bonded contacts per particle, 2 B / N (docs/model.md#measurements)."""
         return 2.0 * self.n_bonds / self.n_particles
 
     @property
@@ -280,7 +281,7 @@ class Agglomerate:
 
     # -- restart --
     def simulation(self, **kwargs) -> Simulation:
-        """A `Simulation` restarted from this agglomerate with its bonds (SPEC 3).
+        """A `Simulation` restarted from this agglomerate with its bonds (docs/model.md#normal-contact).
 
         The material carries the agglomerate's gamma, and the model is the agglomerate's;
         keyword arguments go to `Simulation` (default here: wall=False, gravity=False,
@@ -385,7 +386,7 @@ def load_agglomerate(path) -> Agglomerate:
 
 
 def insert_random(n_particles, radius, region_radius, rng, max_attempts_per_particle=1000):
-    """Centres [m] of N spheres of `radius` [m], non-overlapping, uniform in a sphere (SPEC 7.1).
+    """Centres [m] of N spheres of `radius` [m], non-overlapping, uniform in a sphere (docs/preparation.md, stage 1).
 
     Random sequential insertion: candidates uniform in the ball of radius
     region_radius - radius, accepted when no accepted centre is closer than 2 radius
@@ -464,7 +465,7 @@ def _run(sim, n_steps, bar):
 
     The engine's preparation drag acts on velocities only, and a primary held between two
     opposite bonds spins about their axis without slip or damping (no twisting or rolling
-    resistance, SPEC 4): such spins would persist for ever. So while the drag is on, the
+    resistance, docs/model.md#tangential-contact): such spins would persist for ever. So while the drag is on, the
     angular velocities are multiplied by exp(-c n dt) after each chunk of n steps.
     """
     done = sim.run_steps(n_steps)
@@ -519,7 +520,7 @@ def _packing_gamma(settings, model):
 
 
 def pack(n_particles, radius, *, seed, material, model, settings, progress=False, threads=None) -> _Packing:
-    """Stages 1-2: insertion and the centripetal pull at gamma_pack (SPEC 7.1-7.2)."""
+    """Stages 1-2: insertion and the centripetal pull at gamma_pack (docs/preparation.md, stages 1-2)."""
     s = settings
     rng = np.random.default_rng(seed)
     region = radius * (n_particles / s.insertion_solid_fraction) ** (1.0 / 3.0)
@@ -574,7 +575,7 @@ def _ramp_value(start, end, s):
 
 def finish(packing: _Packing, surface_energy, *, seed, material, model, settings, progress=False,
            threads=None) -> Agglomerate:
-    """Stages 3-5 for one gamma, from a packing: ramp, relaxation, quiet check (SPEC 7.3)."""
+    """Stages 3-5 for one gamma, from a packing: ramp, relaxation, quiet check (docs/preparation.md)."""
     s = settings
     radius = float(packing.radii.min())
     g_pack = _packing_gamma(s, model)
@@ -743,7 +744,7 @@ def build_family(surface_energies, **kwargs) -> list[Agglomerate]:
 
 def build_agglomerate(n_particles=5000, diameter=5e-6, *, surface_energy, seed=0, material=None, options=None,
                       model=None, settings=None, progress=False, threads=None):
-    """Prepare an agglomerate of `n_particles` primaries of `diameter` [m] (SPEC 7).
+    """Prepare an agglomerate of `n_particles` primaries of `diameter` [m] (docs/preparation.md).
 
     surface_energy: gamma [J/m^2] in [0, 10], or a sequence of them for a family: one
     packing, then one ramped agglomerate per gamma (returns a list, in the order given).

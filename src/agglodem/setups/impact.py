@@ -1,10 +1,10 @@
-"""Normal impact of a prepared agglomerate on the wall (SPEC 8-10).
+"""Normal impact of a prepared agglomerate on the wall (docs/model.md#impact-runs to #regimes).
 
 `impact(agglomerate, velocity, ...)` places the agglomerate a small gap above the
 wall (optionally after a seeded random rotation), gives every primary (0, 0, -V),
-runs with gravity on until the outcome is settled (SPEC 8, `analysis/tracker.py`), a cap
-or a fixed end time, samples the measurements of SPEC 9 at a fixed interval,
-classifies the regime (SPEC 10) and writes a run folder:
+runs with gravity on until the outcome is settled (docs/model.md#impact-runs, `analysis/tracker.py`), a cap
+or a fixed end time, samples the measurements (docs/model.md#measurements) at a fixed interval,
+classifies the regime (docs/model.md#regimes) and writes a run folder:
 
   config.json      resolved settings, material, contact options, agglomerate source
   run.toml         the same settings as a config file: `agglodem impact AGGLOMERATE
@@ -96,19 +96,19 @@ TIMESERIES_COLUMNS = {
 
 @dataclass(frozen=True, kw_only=True)
 class ImpactSettings:
-    """What an impact run does (SPEC 8); SI units, the unit in each docstring.
+    """What an impact run does (docs/model.md#impact-runs); SI units, the unit in each docstring.
 
     velocity: V [m/s], normal to the wall. rotation_seed: seeded random rotation of the
     agglomerate before impact (None: as prepared). end_time: a fixed end, simulated time
     [s] from release (None: steady state). max_time [s]: the cap, time after the first
     wall contact (None: max(1 ms, 4 D/V), at most 10 ms). dt [s]: None picks the Table 2
-    step for V (SPEC 6). gap [m]: lowest surface above the wall at release.
+    step for V (docs/model.md#motion-and-time-step). gap [m]: lowest surface above the wall at release.
     sample_interval [s]: time-series interval. snapshot_times [s]: after first contact.
     early_stop: end once the outcome is settled (`ImpactTracker.decided`; without an
     end_time). settle_time [s]: the settling window (None: `settle_window`);
     energy_fraction [-]: the settling floor's f (`analysis/tracker.py`).
-    pancake_apex [m]: SPEC 10 `pancake_apex_m` (None: one primary diameter).
-    domain_half_width, domain_height [m]: the SPEC 2 box around the initial centre.
+    pancake_apex [m]: the pancaking apex limit (docs/model.md#regimes; None: one primary diameter).
+    domain_half_width, domain_height [m]: the box around the initial centre (docs/model.md#material-and-defaults).
     checkpoint_interval [s of wall time] between checkpoints. threads: numba threads.
     """
 
@@ -211,7 +211,7 @@ def agglomerate_diameter(positions, radii):
 
 
 def default_max_time(diameter, velocity):
-    """The cap [s] after the first contact: max(1 ms, 4 D/V), at most 10 ms (SPEC 8)."""
+    """The cap [s] after the first contact: max(1 ms, 4 D/V), at most 10 ms (docs/model.md#impact-runs)."""
     return min(DEFAULT_MAX_TIME_MAX_S, max(DEFAULT_MAX_TIME_MIN_S, DEFAULT_MAX_TIME_DIAMETERS * diameter / velocity))
 
 
@@ -285,7 +285,7 @@ class _RunState:
     coordination_initial: float = 0.0
     wall_time_s: float = 0.0
     stop_reason: str = ""
-    #: (time [s], step, reason) of the first sample at which the outcome was settled (SPEC 8)
+    #: (time [s], step, reason) of the first sample at which the outcome was settled (docs/model.md#impact-runs)
     first_settled: tuple | None = None
 
 
@@ -389,7 +389,7 @@ class ImpactRun:
         return None if self.output is None else self.output / "checkpoint.h5"
 
     def prepare_output(self, *, overwrite=False, resume=False):
-        """Create the run folder; refuse one holding another run unless told (SPEC: no silent clobber)."""
+        """Create the run folder; refuse one holding another run unless told (nothing is silently replaced)."""
         if self.output is None:
             return
         out = self.output
@@ -577,7 +577,7 @@ class ImpactRun:
         return f"{cap}; settled at the end ({reason})" if decided else f"{cap}; not settled: {reason}"
 
     def _measure(self):
-        """One row of the SPEC 9 measurements, and the labels and bonds it used."""
+        """One row of the measurements (docs/model.md#measurements), and the labels and bonds it used."""
         sim = self.sim
         n = sim.radii.shape[0]
         if not sim.active.any():

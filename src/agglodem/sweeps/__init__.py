@@ -1,4 +1,4 @@
-"""Sweeps: a regime-map study (SPEC 11) expanded into points, run on Dask, collected into one table.
+"""Sweeps: a regime-map study (docs/study.md) expanded into points, run on Dask, collected into one table.
 
   load_study, Study, PRESETS     the study file (TOML) and its presets ("default", "quick")
   run_study, StudyReport         run the unfinished points (LocalCluster or a scheduler address)

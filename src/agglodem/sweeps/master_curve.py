@@ -1,9 +1,9 @@
 """Damage ratio against Delta: the master curve of paper Fig. 13 (Moreno-Atanasio & Ghadiri).
 
 Delta = rho R^(5/3) E^(2/3) V^2 / gamma^(5/3) (Eq. 11). The damage ratio D (fraction of the
-bonds present at impact that are broken at the end, SPEC 9) should collapse on one curve of
+bonds present at impact that are broken at the end, docs/model.md#measurements) should collapse on one curve of
 Delta rising from 0 (rebound) to 1 (shattering), except for low-V, low-gamma pancaking
-(SPEC 11), which is left out of the fit. Models:
+(docs/study.md), which is left out of the fit. Models:
 
   weibull    D = 1 - exp(-(Delta/Delta0)^k)   (a power law (Delta/Delta0)^k for small D, 1 at large Delta)
   power_law  D = (Delta/Delta0)^k             (fitted to the points with D < 1 only)

@@ -154,7 +154,7 @@ def predict(study_dir, velocity, surface_energy) -> Prediction:
             notes.append(f"Delta = {delta:.3g} is outside the fitted range [{lo:.3g}, {hi:.3g}]: the master "
                          "curve is extrapolated")
         if regime in mc.get("excluded_regimes", ()):
-            notes.append(f"{regime} points were left out of the master-curve fit (SPEC 11); the map's "
+            notes.append(f"{regime} points were left out of the master-curve fit (docs/study.md); the map's "
                          "interpolated damage ratio is the better estimate here")
     return Prediction(
         velocity_m_s=float(velocity), surface_energy_j_m2=float(surface_energy), delta=float(delta), regime=regime,

@@ -1,10 +1,10 @@
-"""A regime-map study (SPEC 11): a study file, its points, and running them on Dask.
+"""A regime-map study (docs/study.md): a study file, its points, and running them on Dask.
 
 A study is a base configuration (material, contact model, agglomerate, impact settings)
 plus axes: impact velocities V, surface energies gamma, and a number of random impact
 orientations ("rotations", the paper's four impact locations). Every (gamma, V, rotation)
 is one point, run as one `agglodem.impact` in its own folder; one agglomerate per gamma is
-prepared from one packing (SPEC 7 family) or read from a folder of `agglodem build` files.
+prepared from one packing (a family, docs/preparation.md) or read from a folder of `agglodem build` files.
 
 Output folder:
 

@@ -62,7 +62,7 @@ def _lock(out: Path):
 
 
 def _prepare_packing(spec: dict, cache: str):
-    """Stages 1-2 of SPEC 7 (the family's packing), cached in `cache` for restarts."""
+    """Preparation stages 1-2 (the family's packing, docs/preparation.md), cached in `cache` for restarts."""
     import pickle
 
     from ..setups.agglomerate import pack
@@ -86,7 +86,7 @@ def _prepare_packing(spec: dict, cache: str):
 
 
 def _prepare_member(packed, spec: dict, surface_energy: float, path: str):
-    """Stages 3-5 of SPEC 7 for one gamma from the packing; saves gamma_<G>.h5; returns its path."""
+    """Preparation stages 3-5 for one gamma from the packing; saves gamma_<G>.h5; returns its path."""
     from ..setups.agglomerate import finish
 
     packing, notes = packed

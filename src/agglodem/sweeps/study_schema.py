@@ -1,4 +1,4 @@
-"""The study file of a regime-map study (SPEC 11): its schema, validation and presets.
+"""The study file of a regime-map study (docs/study.md): its schema, validation and presets.
 
 TOML sections and keys (SI units in the key names), how each value is checked, the frozen
 dataclasses a study loads into (`Study` and its sections, `Point`), the presets ("default",
@@ -193,7 +193,7 @@ _SECTIONS = ("study", "material", "model", "contact", "agglomerate", "axes", "re
 
 @dataclass(frozen=True, kw_only=True)
 class AgglomerateSpec:
-    """The agglomerates of a study (SPEC 7): one packing, one gamma-ramped member per gamma.
+    """The agglomerates of a study (docs/preparation.md): one packing, one gamma-ramped member per gamma.
 
     n_particles: N primaries; diameter: primary diameter 2R [m]; seed: of the random
     insertion; directory: a folder of `agglodem build` files gamma_<G>.h5 to use instead of
@@ -246,10 +246,10 @@ class Axes:
 
 @dataclass(frozen=True, kw_only=True)
 class RunSpec:
-    """What each impact does (`ImpactSettings`, SPEC 8): SI units.
+    """What each impact does (`ImpactSettings`, docs/model.md#impact-runs): SI units.
 
     time_after_contact [s]: a fixed end, this long after the first wall contact (None: each
-    run ends at steady state or at max_time, SPEC 8). The other fields are `ImpactSettings`'s.
+    run ends at steady state or at max_time, docs/model.md#impact-runs). The other fields are `ImpactSettings`'s.
     """
 
     time_after_contact: float | None
@@ -554,7 +554,7 @@ def _check_impact_settings(run: RunSpec, velocities):
 
 # --- presets ----------------------------------------------------------------------------------------
 
-#: The regime map of SPEC 11 with the paper's agglomerate (5000 primaries, Table 2), plus four
+#: The paper's regime map (docs/model.md#the-study) with its agglomerate (5000 primaries, Table 2), plus four
 #: impact orientations where the paper looks at them: gamma = 0.02 at V = 1, 3, 5 (Fig. 2) and the
 #: rebound points of gamma = 1 (Fig. 5 error bars).
 DEFAULT_PRESET = {

@@ -1,20 +1,21 @@
-"""Verification against theory: every item of SPEC 12 as a runnable case.
+"""Verification against theory: every item of docs/model.md#verification as a runnable case.
 
 A case is a function `case(quick=False) -> list[CaseResult]`. It drives the real
 contact laws, or the real `Simulation`, and compares what they give with a value
 derived independently of the engine (closed forms evaluated with mpmath, scipy
-quadrature and ODE integration, or the numbers SPEC 12 quotes). `run_cases`
+quadrature and ODE integration, or the numbers docs/model.md#verification quotes).
+`run_cases`
 runs them all; `agglodem verify` prints the table.
 
 Units: SI inside; each result states the unit it is expressed in (usually a
 dimensionless ratio: a in a0, alpha in alpha_F, P in P_c, T in mu P_e).
 Defaults are the paper's Table 2 material (`Material()`), primary radius
-R = 2.5e-6 m; where SPEC 12 names gamma = 0.02 J/m^2 that value is used.
+R = 2.5e-6 m; where docs/model.md#verification names gamma = 0.02 J/m^2 that value is used.
 
-Every tolerance is the one SPEC 12 states for that item. Where SPEC 12 prints a
-rounded number, the check "the SPEC number is right" compares it with the exact
-value to half a unit of its last printed digit, and the engine is compared with
-the exact value at the SPEC tolerance.
+Every tolerance is the one docs/model.md#verification states for that item. Where that
+page quotes a rounded number, the check "the quoted number is right" compares it with
+the exact value to half a unit of its last printed digit, and the engine is compared
+with the exact value at the stated tolerance.
 
 Layout (this package re-exports the public names, so `agglodem.verification.X` is what it was):
 

@@ -1,7 +1,7 @@
 """Independent references for the verification cases: no engine code.
 
-Closed forms evaluated with mpmath, scipy quadrature and ODE integrations of SPEC 3 and 5,
-written here from the SPEC and not from the engine's laws.
+Closed forms evaluated with mpmath, scipy quadrature and ODE integrations of docs/model.md#normal-contact and #damping,
+written here from docs/model.md and not from the engine's laws.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def _mp():
 
 
 def _jkr_exact(a_ratio):
-    """(alpha/alpha_F, P/P_c) at a/a0 = a_ratio, from SPEC 3's closed forms in mpmath."""
+    """(alpha/alpha_F, P/P_c) at a/a0 = a_ratio, from the closed forms of docs/model.md#normal-contact in mpmath."""
     mp = _mp()
     x = mp.mpf(a_ratio)
     alpha_unit = mp.mpf(48) ** (-mp.mpf(1) / 3)  # alpha_F R*/a0^2
@@ -49,7 +49,7 @@ def _jkr_root_exact(scaled_overlap):
 
 
 def _jkr_pair_ode_restitution(surface_energy, reduced_radius, reduced_mass, e_star, restitution, speed):
-    """Restitution of a head-on JKR contact from an ODE of SPEC 3 and 5 (scipy, no engine code).
+    """Restitution of a head-on JKR contact from an ODE of docs/model.md#normal-contact and #damping (scipy only).
 
     Integrates m* alpha'' = -(P(alpha) + F_d) from bond formation (alpha = 0, rate V)
     to maximum tension on the way out; from there to tear-off the dashpot is off
@@ -88,7 +88,7 @@ def _jkr_pair_ode_restitution(surface_energy, reduced_radius, reduced_mass, e_st
                     rtol=1e-12, atol=[alpha_f * 1e-13, speed * 1e-13], max_step=2e-9)
     if sol.status != 1:
         return 0.0
-    # work of the attraction from tear-off to maximum tension, along a/a0 (SPEC 3)
+    # work of the attraction from tear-off to maximum tension, along a/a0 (docs/model.md#normal-contact)
     u = CRITICAL_OVERLAP_UNIT
 
     def integrand(s):
@@ -100,7 +100,7 @@ def _jkr_pair_ode_restitution(surface_energy, reduced_radius, reduced_mass, e_st
 
 
 def _hertz_wall_ode_restitution(restitution, radius, mass, e_star, speed):
-    """Restitution of a damped Hertz sphere-wall impact from an ODE (SPEC 5; scipy only)."""
+    """Restitution of a damped Hertz sphere-wall impact from an ODE (docs/model.md#damping; scipy only)."""
     from scipy.integrate import solve_ivp
 
     beta = -math.log(restitution) / math.hypot(math.pi, math.log(restitution))
@@ -127,7 +127,7 @@ def _sticking_velocity_formula(pull_off, reduced_mass, e_star, reduced_radius):
     """V_s = 1.0348 (P_c^5/(m*^3 E*^2 R*))^(1/6) [m/s], with the exact prefactor.
 
     1/2 m* V_s^2 = W P_c alpha_F (energy per bond cycle), so the prefactor is
-    sqrt(2 W (3/16)^(1/3)) = 1.034835 (W = 0.935503, SPEC 12).
+    sqrt(2 W (3/16)^(1/3)) = 1.034835 (W = 0.935503, docs/model.md#verification).
     """
     prefactor = math.sqrt(2.0 * _bond_cycle_energy() * (3.0 / 16.0) ** (1.0 / 3.0))
     return prefactor * (pull_off**5 / (reduced_mass**3 * e_star**2 * reduced_radius)) ** (1.0 / 6.0)

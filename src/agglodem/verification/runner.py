@@ -54,7 +54,7 @@ class Case:
 
 CASES = (
     Case("jkr-key-points", "JKR key points, forward a -> alpha, P, to 1e-12", case_jkr_key_points),
-    Case("jkr-inversion", "JKR inversion alpha -> P to the accuracy of SPEC 3", case_jkr_inversion),
+    Case("jkr-inversion", "JKR inversion alpha -> P to 1e-11 max(|P|, P_c)", case_jkr_inversion),
     Case("bond-cycle-energy", "energy per bond cycle W = 0.935503 P_c alpha_F", case_bond_cycle_energy),
     Case("hertz-wall", "Hertz sphere-wall: contact time, max overlap, |e^2-1|", case_hertz_wall),
     Case("damped-restitution", "damped Hertz wall: 0.89098 (e=0.90), 0.94536 (e=0.95)", case_damped_restitution),

@@ -13,9 +13,9 @@ from ..simulation import Simulation
 
 #: Primary radius of the paper [m] (2R = 5 um, Table 2).
 RADIUS = 2.5e-6
-#: Surface energy SPEC 12 uses for the sticking checks [J/m^2].
+#: Surface energy of the sticking checks of docs/model.md#verification [J/m^2].
 GAMMA_STICKING = 0.02
-#: Table 2 time steps [s] with impact speeds [m/s] that use them (SPEC 6).
+#: Table 2 time steps [s] with impact speeds [m/s] that use them (docs/model.md#motion-and-time-step).
 TABLE2_SPEEDS = ((1.3e-8, (0.002, 0.02)), (5.3e-9, (0.2, 0.5)), (1.1e-9, (1.0, 3.0, 5.0)))
 
 
@@ -35,12 +35,12 @@ def _pair_constants(surface_energy=GAMMA_STICKING, material=None):
 
 
 def _hertz_contact_time(mass, radius, e_star, speed):
-    """2.8683 (m*^2/(R* E*^2 V))^(1/5) [s] (SPEC 12)."""
+    """2.8683 (m*^2/(R* E*^2 V))^(1/5) [s] (docs/model.md#verification)."""
     return 2.8683 * (mass**2 / (radius * e_star**2 * speed)) ** 0.2
 
 
 def _hertz_max_overlap(mass, radius, e_star, speed):
-    """(15 m* V^2 / (16 E* sqrt(R*)))^(2/5) [m] (SPEC 12)."""
+    """(15 m* V^2 / (16 E* sqrt(R*)))^(2/5) [m] (docs/model.md#verification)."""
     return (15.0 * mass * speed**2 / (16.0 * e_star * math.sqrt(radius))) ** 0.4
 
 
@@ -76,7 +76,7 @@ def _run_until_apart(sim, max_steps, chunk, *, pairs=False):
 def _pair_batch(speeds, material, dt, n_steps, options=None):
     """Head-on pairs, one per relative approach speed V (each sphere +-V/2), run n_steps.
 
-    Every pair starts touching (alpha = 0, so bonded, SPEC 3): the bond forms at the
+    Every pair starts touching (alpha = 0, so bonded, docs/model.md#normal-contact): the bond forms at the
     start of a step, which removes the phase error of the force jump to -8/9 P_c.
     Pairs lie 10 R apart across the approach direction and never meet.
     Returns (still bonded per pair, relative separation speed per pair [m/s]).

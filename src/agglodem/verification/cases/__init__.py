@@ -1,9 +1,9 @@
 """The verification cases, one module per topic; each case is `case_<name>(quick=False) -> list[CaseResult]`.
 
-  normal        JKR normal law (SPEC 3): key points, inversion, energy per bond cycle
-  wall          Hertz and damping at the wall (SPEC 5)
+  normal        JKR normal law (docs/model.md#normal-contact): key points, inversion, energy per bond cycle
+  wall          Hertz and damping at the wall (docs/model.md#damping)
   sticking      sticking velocities without and with damping, Delta scaling
-  tangential    Mindlin/Masing, peeling, sliding criteria, oblique sliding (SPEC 4)
+  tangential    Mindlin/Masing, peeling, sliding criteria, oblique sliding (docs/model.md#tangential-contact)
   conservation  momentum and angular momentum, bonds across rebuilds, determinism
 """
 

@@ -1,4 +1,4 @@
-"""Cases: conservation, rebuilds, determinism (SPEC 1, 3, 12)."""
+"""Cases: conservation, rebuilds, determinism (docs/model.md#conventions, #normal-contact, #verification)."""
 
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ def cluster_conservation_drift(options=None, quick=False, speed=0.3):
         dp = max(dp, float(np.linalg.norm(p - p0)))
         dl = max(dl, float(np.linalg.norm(l_tot - l0)))
     steps = chunks * chunk
-    # Rounding bound: Newton's third law and the SPEC 1 arms cancel exactly in each kick
+    # Rounding bound: Newton's third law and the arms of docs/model.md#conventions cancel exactly in each kick
     # (and a drift leaves x x v unchanged), so only rounding changes the totals: each step
     # rounds every m v and I w once (relative eps), at most steps * eps * scale if every
     # rounding had the same sign (random signs give ~ sqrt(steps) eps).
@@ -61,7 +61,7 @@ def cluster_conservation_drift(options=None, quick=False, speed=0.3):
 
 def case_conservation(quick=False):
     """Isolated adhesive cluster (gravity and wall off): total momentum and angular momentum
-    (orbital + spin, with SPEC 1 arms l = R - alpha/2) stay constant to rounding."""
+    (orbital + spin, with the arms l = R - alpha/2 of docs/model.md#conventions) stay constant to rounding."""
     d = cluster_conservation_drift(quick=quick)
     return [
         check("|Delta momentum| / sum m|v|", 0.0, d["momentum"], d["bound"], "abs", d["note"]),
@@ -115,8 +115,8 @@ def case_bond_survives_rebuild(quick=False):
 
 
 def case_determinism(quick=False):
-    """A small cluster impact is bit-identical with 1 and 2 numba threads (SPEC: no atomics,
-    fixed summation order)."""
+    """A small cluster impact is bit-identical with 1 and 2 numba threads (no atomics, a fixed summation
+    order: docs/model.md#motion-and-time-step)."""
     rng = np.random.default_rng(7)
     n = 40
     material = Material(surface_energy=GAMMA_STICKING)

@@ -1,4 +1,5 @@
-"""Cases: the JKR normal law (SPEC 3, 12): key points, inversion, energy per bond cycle."""
+"""Cases: the JKR normal law (docs/model.md#normal-contact, #verification): key points, inversion,
+energy per bond cycle."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from ..results import check, check_true
 from ..shared import _pair_constants
 
 
-#: SPEC 12 table: name, a/a0 (exact), printed alpha/alpha_F, printed P/P_c.
+#: The key-point table of docs/model.md#normal-contact: name, a/a0 (exact), printed alpha/alpha_F, printed P/P_c.
 JKR_TABLE = (
     ("tear-off", 6.0 ** (-2.0 / 3.0), -1.0, -5.0 / 9.0),
     ("maximum tension", 2.0 ** (-2.0 / 3.0), -0.480750, -1.0),
@@ -31,7 +32,8 @@ JKR_TABLE = (
 
 
 def case_jkr_key_points(quick=False):
-    """SPEC 12 table, forward (a -> alpha, P) with the engine's laws in SI, to 1e-12."""
+    """The key-point table (docs/model.md#normal-contact), forward (a -> alpha, P) with the engine's laws
+    in SI, to 1e-12."""
     r_red, _, e_star, _, p_c, a0, alpha_f = _pair_constants()
     out = []
     worst_table, worst_name = 0.0, ""
@@ -46,7 +48,7 @@ def case_jkr_key_points(quick=False):
         for printed, exact in ((alpha_printed, alpha_exact), (p_printed, p_exact)):
             if abs(printed - exact) > worst_table:
                 worst_table, worst_name = abs(printed - exact), name
-    out.append(check("SPEC table printed to 6 decimals (largest deviation)", 0.0, worst_table, 5e-7, "abs",
+    out.append(check("quoted table, printed to 6 decimals (largest deviation)", 0.0, worst_table, 5e-7, "abs",
                      f"worst row: {worst_name or 'none'}"))
     # the engine's constants for the special points
     out.append(check("maximum tension alpha/alpha_F constant", float(_jkr_exact(2 ** (-2 / 3))[0]),
@@ -64,9 +66,9 @@ def _inversion_samples(quick):
 
 
 def case_jkr_inversion(quick=False):
-    """alpha -> P (SPEC 3) against a 50-digit root of t^4 - 2t/3 - A = 0.
+    """alpha -> P (docs/model.md#normal-contact) against a 50-digit root of t^4 - 2t/3 - A = 0.
 
-    SPEC 3: |dP| <= 1e-11 P_c for alpha >= -(1-1e-8) alpha_F. Read as |dP| <= 1e-11
+    docs/model.md#normal-contact: |dP| <= 1e-11 P_c for alpha >= -(1-1e-8) alpha_F. Read as |dP| <= 1e-11
     max(|P|, P_c): absolute wherever |P| <= P_c (the whole stretched range), relative in
     deep compression, where float64 cannot hold P to 1e-11 P_c (P reaches 1e10 P_c here).
     Away from tear-off (alpha >= -0.9 alpha_F) the same measure to 1e-12.
@@ -109,7 +111,8 @@ def case_jkr_inversion(quick=False):
                          f"worst at alpha/alpha_F = {w[3]:.6g}"))
     # at tear-off the root is the double root t = 6^(-1/3): P = -5/9 P_c, sqrt(eps)-conditioned
     at = jkr_force_from_root(jkr_root(-CRITICAL_OVERLAP_UNIT), 1.0)
-    out.append(check("alpha = -alpha_F: P/P_c", -5.0 / 9.0, at, 3e-8, "abs", "sqrt(eps) conditioning (SPEC 3)"))
+    out.append(check("alpha = -alpha_F: P/P_c", -5.0 / 9.0, at, 3e-8, "abs",
+                     "sqrt(eps) conditioning (docs/model.md#normal-contact)"))
     beyond = [jkr_root(-(1.0 + e) * CRITICAL_OVERLAP_UNIT) for e in (1e-12, 1e-6, 0.5)]
     out.append(check_true("beyond tear-off the root stays on the branch t >= 6^(-1/3)",
                           all(t >= TEAR_OFF_T for t in beyond), "t/t_F - 1 = "
@@ -118,7 +121,7 @@ def case_jkr_inversion(quick=False):
 
 
 def case_bond_cycle_energy(quick=False):
-    """W = integral of -P dalpha over -alpha_F..0 = 0.935503 P_c alpha_F (SPEC 12)."""
+    """W = integral of -P dalpha over -alpha_F..0 = 0.935503 P_c alpha_F (docs/model.md#verification)."""
     from scipy.integrate import quad
 
     w = _bond_cycle_energy()  # closed forms, no engine code
@@ -135,7 +138,7 @@ def case_bond_cycle_energy(quick=False):
                      limit=200)[0]
     return [
         check("W/(P_c alpha_F), scipy quad of the closed forms", 0.935503, w, 5e-7, "abs",
-              f"mpmath: {mp.nstr(w_mp, 12)}; SPEC prints 6 decimals"),
+              f"mpmath: {mp.nstr(w_mp, 12)}; quoted with 6 decimals"),
         check("W/(P_c alpha_F), quad vs mpmath", float(w_mp), w, 1e-12, "rel"),
         check("W/(P_c alpha_F) from the engine's P(alpha)", float(w_mp), w_engine, 1e-9, "rel",
               "quad over alpha of jkr_root + jkr_force_from_root (quadrature limited)"),

@@ -1,4 +1,4 @@
-"""Cases: sticking (SPEC 12): sticking velocity of a pair and on a wall, without and with damping;
+"""Cases: sticking (docs/model.md#verification): sticking velocity of a pair and on a wall, without and with damping;
 Delta against (V/V_s)^2."""
 
 from __future__ import annotations
@@ -35,11 +35,11 @@ def case_sticking_undamped(quick=False):
     r_red, m_red, e_star, _, p_c, _, alpha_f = _pair_constants()
     v_s = _sticking_velocity_formula(p_c, m_red, e_star, r_red)
     prefactor = math.sqrt(2.0 * _bond_cycle_energy() * (3.0 / 16.0) ** (1.0 / 3.0))
-    out.append(check("prefactor sqrt(2 W (3/16)^(1/3)) vs SPEC 1.0348", 1.0348, prefactor, 5e-5, "abs",
+    out.append(check("prefactor sqrt(2 W (3/16)^(1/3)) vs quoted 1.0348", 1.0348, prefactor, 5e-5, "abs",
                      f"{prefactor:.7f}, from 1/2 m* V_s^2 = W P_c alpha_F"))
-    out.append(check("prefactor for P_c = 1.5 pi gamma R*: x 2^(5/6) vs SPEC 1.84", 1.84,
+    out.append(check("prefactor for P_c = 1.5 pi gamma R*: x 2^(5/6) vs quoted 1.84", 1.84,
                      prefactor * 2.0 ** (5.0 / 6.0), 5e-3, "abs", f"{prefactor * 2 ** (5 / 6):.5f}"))
-    out.append(check("pair, gamma = 0.02: V_s formula [m/s] vs SPEC 0.357", 0.357, v_s, 5e-4, "abs",
+    out.append(check("pair, gamma = 0.02: V_s formula [m/s] vs quoted 0.357", 0.357, v_s, 5e-4, "abs",
                      f"formula: {v_s:.6f} m/s"))
     dt = _sticking_dt(v_s, alpha_f)
     steps = int(STICK_RUN_S["pair"] / dt)
@@ -59,7 +59,7 @@ def case_sticking_undamped(quick=False):
     p_c_w = pull_off_force(GAMMA_STICKING, RADIUS)
     alpha_f_w = critical_overlap(p_c_w, RADIUS, wall.effective_modulus)
     v_w = _sticking_velocity_formula(p_c_w, _mass(), wall.effective_modulus, RADIUS)
-    out.append(check("wall, gamma = 0.02: V_s formula [m/s] vs SPEC 0.4006", 0.4006, v_w, 5e-5, "abs",
+    out.append(check("wall, gamma = 0.02: V_s formula [m/s] vs quoted 0.4006", 0.4006, v_w, 5e-5, "abs",
                      f"formula: {v_w:.6f} m/s"))
     dt_w = _sticking_dt(v_w, alpha_f_w)
     steps_w = int(STICK_RUN_S["wall"] / dt_w)
@@ -70,13 +70,13 @@ def case_sticking_undamped(quick=False):
     return out
 
 
-#: SPEC 12 regression values for the damped pair (e = 0.95, gamma = 0.02).
+#: Regression values of docs/model.md#verification for the damped pair (e = 0.95, gamma = 0.02).
 DAMPED_STICKING_RATIO = 1.1512
 DAMPED_STICKING_RESTITUTION = {0.5: 0.5294, 1.0: 0.8522, 3.0: 0.9324}
 
 
 def case_sticking_damped(quick=False):
-    """Adhesive pair with SPEC 5 damping (e = 0.95, gamma = 0.02): V_s = 1.1512 x undamped
+    """Adhesive pair with the default damping (e = 0.95, gamma = 0.02): V_s = 1.1512 x undamped
     (0.411 m/s), e = 0.5294 / 0.8522 / 0.9324 at 0.5 / 1 / 3 m/s, to 2e-3."""
     out = []
     material = Material(surface_energy=GAMMA_STICKING, restitution=0.95)
@@ -88,10 +88,10 @@ def case_sticking_damped(quick=False):
 
         ode_vs = brentq(lambda v: _jkr_pair_ode_restitution(GAMMA_STICKING, r_red, m_red, e_star, 0.95, v) - 1e-7,
                         1.05 * v_s0, 1.25 * v_s0, xtol=1e-8)
-        out.append(check("damped V_s / undamped: SPEC 1.1512 vs ODE", ode_vs / v_s0, DAMPED_STICKING_RATIO, 5e-5,
+        out.append(check("damped V_s / undamped: quoted 1.1512 vs ODE", ode_vs / v_s0, DAMPED_STICKING_RATIO, 5e-5,
                          "abs", f"solve_ivp: {ode_vs / v_s0:.6f} ({ode_vs:.5f} m/s)"))
     v_guess = DAMPED_STICKING_RATIO * v_s0
-    out.append(check("damped V_s [m/s]: SPEC 0.411 vs 1.1512 x undamped", 0.411, v_guess, 5e-4, "abs"))
+    out.append(check("damped V_s [m/s]: quoted 0.411 vs 1.1512 x undamped", 0.411, v_guess, 5e-4, "abs"))
     dt = _sticking_dt(v_guess, alpha_f)
     low, high, monotone = _multisection(lambda s: _pair_batch(s, material, dt, int(STICK_RUN_S["pair"] / dt))[0],
                                         0.97 * v_guess, 1.03 * v_guess, 15, 2 if quick else 3)
@@ -110,7 +110,7 @@ def case_sticking_damped(quick=False):
 
 
 def case_delta_scaling(quick=False):
-    """Delta = 12.77 (V/V_s,pair)^2 for identical primaries, nu = 0.29 (SPEC 12)."""
+    """Delta = 12.77 (V/V_s,pair)^2 for identical primaries, nu = 0.29 (docs/model.md#verification)."""
     material = Material(surface_energy=GAMMA_STICKING)
     r_red, m_red, e_star, _, p_c, _, _ = _pair_constants()
     v_s = _sticking_velocity_formula(p_c, m_red, e_star, r_red)
@@ -123,7 +123,7 @@ def case_delta_scaling(quick=False):
     k2 = 2.0 * _bond_cycle_energy() * (3.0 / 16.0) ** (1.0 / 3.0)
     closed = k2 * (8.0 * (1.5 * math.pi) ** 5 / (2.0 * math.pi / 3.0) ** 3) ** (1.0 / 3.0) * (1 - nu * nu) ** (2 / 3)
     return [
-        check("Delta/(V/V_s)^2 vs SPEC 12.77", 12.77, ratios[1], 5e-3, "abs", f"computed {ratios[1]:.6f}"),
+        check("Delta/(V/V_s)^2 vs quoted 12.77", 12.77, ratios[1], 5e-3, "abs", f"computed {ratios[1]:.6f}"),
         check("Delta/(V/V_s)^2 vs closed form in nu", closed, ratios[1], 1e-12, "rel"),
         check("Delta/(V/V_s)^2 independent of V", ratios[0], ratios[2], 1e-12, "rel"),
     ]

@@ -1,4 +1,5 @@
-"""Cases: the tangential law (SPEC 4, 12): Mindlin/Masing path, peeling, sliding criteria,
+"""Cases: the tangential law (docs/model.md#tangential-contact, #verification): Mindlin/Masing path,
+peeling, sliding criteria,
 oblique gross sliding at the wall."""
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ def _tangential_step(s, slip, p, p_prev, p_c, r_red, e_star, g_star, mu, outer=T
     return sliding, k_t
 
 
-#: SPEC 12 path 0 -> 0.6 -> 0 -> -0.6 -> +0.6 delta_s and T/(mu P_e) at each end.
+#: The path of docs/model.md#verification, 0 -> 0.6 -> 0 -> -0.6 -> +0.6 delta_s and T/(mu P_e) at each end.
 MINDLIN_PATH = ((0.6, 0.74702), (0.0, -0.08166), (-0.6, -0.74702), (0.6, 0.74702))
 
 
@@ -38,7 +39,7 @@ def case_mindlin_masing(quick=False):
     """Mindlin loading / Masing unloading at constant P (post-peeling), driven through
     tangential_update with 1e4 steps per delta_s = 3 mu P_e/(16 G* a): T at the path's ends
     0.74702, -0.08166, -0.74702, +0.74702 mu P_e to 1e-4; the whole path against the
-    closed-form curves of SPEC 12."""
+    closed-form curves of docs/model.md#verification."""
     r_red, _, e_star, g_star, p_c, _, _ = _pair_constants()
     mu = Material().friction
     p = 0.5 * p_c
@@ -152,8 +153,8 @@ def case_peeling(quick=False):
 
 
 def case_sliding_criteria(quick=False):
-    """At P = -0.3 P_c, Eq. 7 gives 1.7151 mu P_c and Eq. 8 1.7000 mu P_c (SPEC 12); the
-    paper's switch and the continuous option's crossing at -0.32523 P_c (SPEC 4)."""
+    """At P = -0.3 P_c, Eq. 7 gives 1.7151 mu P_c and Eq. 8 1.7000 mu P_c (docs/model.md#verification); the
+    paper's switch and the continuous option's crossing at -0.32523 P_c (docs/model.md#tangential-contact)."""
     from scipy.optimize import brentq
 
     mp = _mp()
@@ -166,7 +167,7 @@ def case_sliding_criteria(quick=False):
     eq7 = sliding_limit_eq7(p, p_c, mu) / (mu * p_c)
     cross = brentq(lambda r: sliding_limit_eq7(r * p_c, p_c, mu) - mu * (r + 2.0) * p_c, -0.5, -0.31, xtol=1e-14)
     return [
-        check("Eq. 7 at P = -0.3 P_c [mu P_c] vs SPEC 1.7151", 1.7151, eq7, 5e-5, "abs", f"engine {eq7:.8f}"),
+        check("Eq. 7 at P = -0.3 P_c [mu P_c] vs quoted 1.7151", 1.7151, eq7, 5e-5, "abs", f"engine {eq7:.8f}"),
         check("Eq. 7 at P = -0.3 P_c [mu P_c] vs mpmath", eq7_exact, eq7, 1e-13, "rel"),
         check("sliding limit at P = -0.3 P_c is Eq. 8 [mu P_c]", 1.7, sliding_limit(p, p_c, mu, False) / (mu * p_c),
               1e-13, "rel"),
@@ -194,7 +195,7 @@ def case_oblique_sliding(quick=False):
     mu = material.wall_friction
     return [
         check("normal restitution e_m of the oblique impact", DAMPED_HERTZ_RESTITUTION[0.90], e_m, 1e-4, "abs",
-              "SPEC: 0.891 for the default wall"),
+              "quoted: 0.891 for the default wall"),
         check("tangential impulse / (mu (1 + e_m) m V_n)", 1.0, impulse / (mu * (1.0 + e_m) * m * v_n), 1e-3, "rel",
               "F_t first builds up to mu P over a few steps: ~1e-4 short at 1000 steps/contact"),
         check_true("slides throughout (slip speed still > 0 at separation)", slip > 0.0,

@@ -1,4 +1,4 @@
-"""Cases: Hertz and damping at the wall (SPEC 5, 12): undamped contact time, overlap and
+"""Cases: Hertz and damping at the wall (docs/model.md#damping, #verification): undamped contact time, overlap and
 restitution; damped restitution."""
 
 from __future__ import annotations
@@ -45,8 +45,8 @@ def case_hertz_wall(quick=False):
     contact time and maximum overlap to 1e-3; |e^2 - 1| <= 1e-6 at >= 100 steps/contact.
 
     The velocity-Verlet error in e depends on where in a step the contact begins: the
-    1e-6 of SPEC 12 at 100 steps holds when it begins on a step (the sphere placed touching,
-    as SPEC's numbers 6e-6 at 50 steps were measured); at an arbitrary phase it needs
+    1e-6 of docs/model.md#verification at 100 steps holds when it begins on a step (the sphere placed touching,
+    as the quoted 6e-6 at 50 steps were measured); at an arbitrary phase it needs
     ~300 steps (1.4e-5 at 100). Both are checked, and the engine against a plain
     velocity-Verlet loop.
     """
@@ -113,20 +113,21 @@ def _damped_wall_restitution(wall_restitution, speeds, dt):
     return sim.velocities[:, 2] / np.asarray(speeds), separated
 
 
-#: SPEC 12: measured restitution of the damped Hertz wall for nominal e.
+#: docs/model.md#verification: measured restitution of the damped Hertz wall for nominal e.
 DAMPED_HERTZ_RESTITUTION = {0.90: 0.89098, 0.95: 0.94536}
 
 
 def case_damped_restitution(quick=False):
-    """Hertz sphere-wall with SPEC 5 damping: 0.89098 (e = 0.90), 0.94536 (e = 0.95), measured
-    from the velocity after separation; 1.5e-3 at Table-2 steps, 1e-4 at >= 500 steps/contact."""
+    """Hertz sphere-wall with the default damping (docs/model.md#damping): 0.89098 (e = 0.90), 0.94536 (e = 0.95),
+    measured from the velocity after separation; 1.5e-3 at Table-2 steps, 1e-4 at >= 500
+    steps/contact."""
     out = []
     m = _mass()
     e_star = wall_parameters(Material()).effective_modulus
     for nominal, spec_value in DAMPED_HERTZ_RESTITUTION.items():
         ode = _hertz_wall_ode_restitution(nominal, RADIUS, m, e_star, 0.2)
-        out.append(check(f"e = {nominal:.2f}: SPEC value vs ODE", ode, spec_value, 5e-6, "abs",
-                         f"solve_ivp: {ode:.7f}; SPEC prints 5 decimals"))
+        out.append(check(f"e = {nominal:.2f}: quoted value vs ODE", ode, spec_value, 5e-6, "abs",
+                         f"solve_ivp: {ode:.7f}; quoted with 5 decimals"))
         for dt, speeds in TABLE2_SPEEDS:
             measured, separated = _damped_wall_restitution(nominal, speeds, dt)
             for v, e in zip(speeds, measured):
