@@ -1,5 +1,5 @@
 """`agglodem build --particles N --surface-energy G [G ...] --seed S --output PATH [--config build.toml]`
-(SPEC 7); beside each agglomerate file it writes X.build.toml, the settings that prepare it again."""
+(docs/preparation.md); beside each agglomerate file it writes X.build.toml, the settings that prepare it again."""
 
 import sys
 import time
@@ -63,7 +63,7 @@ def _line(label, m, wall):
 @click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
 def command(surface_energy, more_surface_energies, output, overwrite, config_file, threads, progress, **kwargs):
-    """Prepare agglomerates (SPEC 7): one packing, then one gamma-ramped agglomerate per G.
+    """Prepare agglomerates (docs/preparation.md): one packing, then one gamma-ramped agglomerate per G.
 
     Material, wall, contact-model and preparation settings are flags too, or keys of a --config
     file (docs/options.md). Beside each agglomerate file X.h5 goes X.build.toml, every setting it

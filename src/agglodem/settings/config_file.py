@@ -1,7 +1,7 @@
 """Config files: `agglodem impact --config run.toml` and `agglodem build --config build.toml`, and the
 settings files a run folder (`run.toml`) and an agglomerate file (`X.build.toml`) are written with.
 
-A config file has the study file's tables and keys (docs/options.md, "study file" column).
+A config file has the study file's tables and keys (the "study file" column of docs/options.md).
 For one impact: [material] (material and wall settings), [model] (contact model) and [run]
 (impact run settings), and, only here, the [run] settings a study sets otherwise:
 `velocity_m_s` (a study's axis), `rotation_seed`, `end_time_s`, `checkpoint_interval_s`,
