@@ -122,7 +122,8 @@ def main():
     builds = sim.n_rebuilds
     sim._advance = timed(sim._advance, timers, "engine")
     run._sample = timed(run._sample, timers, "measurements (samples, tracker)")
-    run._snapshot = timed(run._snapshot, timers, "output (snapshots)")
+    run.frames.observe = timed(run.frames.observe, timers, "output (frames)")
+    run.frames.finish = timed(run.frames.finish, timers, "output (frames)")
     run.write_checkpoint = timed(run.write_checkpoint, timers, "output (checkpoints)")
     start = time.perf_counter()
     run.run()

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from agglodem.errors import InputError
-from agglodem.io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
+from agglodem.io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd, write_quads_vtu
 
 
 @pytest.fixture
@@ -84,3 +84,18 @@ def test_pvd_lists_times_and_relative_files(tmp_path):
     assert [d.get("file") for d in sets] == ["particles_000000.vtu", "snap/particles_000001.vtu"]
     with pytest.raises(InputError, match="relative"):
         write_pvd(path, [(0.0, tmp_path / "abs.vtu")])
+
+
+def test_quads_read_back_with_meshio(tmp_path):
+    corners = np.array([[[0, 0, 0], [1, 0, 0], [1, 2, 0], [0, 2, 0]],
+                        [[0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]]], dtype=float)
+    force = np.array([[0.0, 0.0, 1e-6], [0.0, 0.0, 0.0]])
+    path = tmp_path / "wall.vtu"
+    write_quads_vtu(path, corners, {"force_n": force, "contacts": np.array([3, 0])})
+    mesh = meshio.read(path)
+    assert mesh.cells[0].type == "quad"
+    assert np.array_equal(mesh.points[mesh.cells[0].data], corners)
+    assert np.array_equal(mesh.cell_data["force_n"][0], force)
+    assert np.array_equal(mesh.cell_data["contacts"][0], [3, 0])
+    with pytest.raises(InputError, match="n_quads, 4, 3"):
+        write_quads_vtu(path, corners[:, :3])

@@ -33,6 +33,10 @@ def command(agglomerate, output, overwrite, resume, config_file, figures, **kwar
 
     The material, wall and contact-model flags change the agglomerate's for this run (its
     surface energy stays the one it was prepared with); docs/options.md lists every setting.
+
+    Frames of the particles go to snapshots/ in the --output folder at the --snapshot-times, every --dump-every-steps
+    steps or --dump-interval seconds, and at the end: VTK for ParaView and/or LAMMPS dumps for OVITO
+    (--dump-format); docs/outputs.md lists every file, array and unit.
     """
     from ..settings.config_file import merge_given, read_impact_config
     from ..settings.resolve import contact_model, material

@@ -1,11 +1,11 @@
-"""ParaView snapshots: VTU unstructured grids of particles and bonds, and PVD collections.
+"""ParaView snapshots: VTU unstructured grids of particles, bonds and wall planes, and PVD collections.
 
 The VTU files are written by hand (XML, inline base64 binary, UInt64 headers, little endian,
 no compression): readable by ParaView/VTK and by meshio, and valid with zero bonds. Bool data is
 stored as UInt8 (0/1). Array names should carry their unit (`velocity_m_s`, `normal_force_n`).
 
 Typical ParaView use: open `particles.pvd`, apply the "Point Gaussian" representation with
-"Scale by array" = radius_m (or a Glyph filter, sphere, scale by radius_m, factor 2).
+"Scale by array" = radius_m (or a Glyph filter, sphere, scale by radius_m, factor 2); docs/outputs.md.
 """
 
 import base64
@@ -18,7 +18,7 @@ import numpy as np
 from agglodem.errors import InputError
 from agglodem.io.atomic import atomic_write_text
 
-VTK_VERTEX, VTK_LINE = 1, 3
+VTK_VERTEX, VTK_LINE, VTK_QUAD = 1, 3, 9
 
 _VTK_TYPES = {
     "f4": "Float32", "f8": "Float64",
@@ -69,6 +69,23 @@ def write_bonds_vtu(path, positions, bond_i, bond_j, cell_data: dict | None = No
     connectivity = np.column_stack([bond_i, bond_j]).astype(np.int64).ravel()
     offsets = np.arange(2, 2 * n_bonds + 1, 2, dtype=np.int64)
     _write_vtu(path, points, connectivity, offsets, VTK_LINE, {}, data)
+
+
+def write_quads_vtu(path, corners, cell_data: dict | None = None) -> None:
+    """Write flat quadrilaterals, e.g. a plane wall cut to a rectangle.
+
+    corners:   (n_quads, 4, 3) corner points [m], in order round each quad (counter-clockwise
+               seen from the side its normal points to).
+    cell_data: name -> (n_quads,) or (n_quads, 3) array, e.g. force_n.
+    """
+    corners = np.asarray(corners)
+    if corners.ndim != 3 or corners.shape[1:] != (4, 3) or corners.dtype.kind not in "iuf":
+        raise InputError(f"corners must be a real array of shape (n_quads, 4, 3), got {corners.shape}")
+    n_quads = corners.shape[0]
+    data = {name: _check_data(name, arr, n_quads, "quads") for name, arr in (cell_data or {}).items()}
+    points = _points(corners.reshape(-1, 3))
+    offsets = np.arange(4, 4 * n_quads + 1, 4, dtype=np.int64)
+    _write_vtu(path, points, np.arange(4 * n_quads, dtype=np.int64), offsets, VTK_QUAD, {}, data)
 
 
 def write_pvd(path, entries) -> None:

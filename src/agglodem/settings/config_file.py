@@ -3,7 +3,8 @@
 A config file has the study file's tables and keys (docs/options.md, "TOML" column):
 [material] (material and wall settings), [model] (contact model) and [run] (impact run
 settings), and, only here, the [run] settings a study sets otherwise: `velocity_m_s` (a
-study's axis), `rotation_seed`, `end_time_s`, `checkpoint_interval_s`, `threads`.
+study's axis), `rotation_seed`, `end_time_s`, `checkpoint_interval_s`, `threads`, and the frames
+a study does not write: `dump_every_steps`, `dump_interval_s`, `dump_format` (docs/outputs.md).
 Flags given on the command line override the file key by key. A run folder holds `run.toml`:
 every setting the run was given or defaulted to (those it derives, such as the Table 2 step,
 are left out and derived again), and `agglodem impact AGGLOMERATE --config RUN/run.toml

@@ -17,6 +17,9 @@ MAX_SURFACE_ENERGY = 10.0
 #: Snapshot times after the first wall contact [s] (paper Figs 3, 4, 8, 9 span 0.2-2345 us).
 DEFAULT_SNAPSHOT_TIMES_S = (0.0, 0.25e-6, 0.5e-6, 1e-6, 2e-6, 5e-6, 10e-6, 20e-6, 50e-6, 100e-6, 200e-6)
 
+#: What files a frame of an impact run is written as (`dump_format`, docs/outputs.md).
+DUMP_FORMATS = ("vtk", "lammps", "both")
+
 #: The former default end, 200 us after the first wall contact [s] (now an explicit choice).
 DEFAULT_TIME_AFTER_CONTACT_S = 200e-6
 
@@ -168,8 +171,17 @@ SETTINGS = (
          "(0, inf)", optional=True),
     _run("gap", "m", "lowest surface above the wall at release", 1e-7, "(0, inf)"),
     _run("sample_interval", "s", "interval of the time series", 5e-7, "(0, inf)"),
-    _run("snapshot_times", "s", "snapshot times after the first contact (CLI: comma-separated)",
+    _run("snapshot_times", "s", "snapshot times after the first contact (CLI: comma-separated); each writes a "
+         "frame in dump_format and a snapshot for the figures (docs/outputs.md)",
          DEFAULT_SNAPSHOT_TIMES_S, "[0, inf)", kind="floats"),
+    _run("dump_every_steps", "", "a frame every this many steps, from the release, besides the snapshot times; "
+         "omitted: none (docs/outputs.md)", None, "[1, inf)", kind="int", optional=True, toml=None),
+    _run("dump_interval", "s", "a frame every this long in simulated time (rounded to whole steps), from the "
+         "release, besides the snapshot times; omitted: none; this or dump_every_steps, not both", None, "(0, inf)",
+         optional=True, toml=None),
+    _run("dump_format", "", "the files of each frame: \"vtk\" (ParaView .vtu and .pvd), \"lammps\" (a LAMMPS "
+         "text dump, for OVITO) or \"both\" (docs/outputs.md)", "vtk", kind="choice", choices=DUMP_FORMATS,
+         toml=None),
     _run("early_stop", "", "end once the outcome is settled (steady state, docs/model.md); false: run to max_time",
          True, kind="bool"),
     _run("settle_time", "s", "the settling window: how long the settled state must last; omitted: 5 periods of "
@@ -215,6 +227,6 @@ def setting(name: str) -> Setting:
 
 
 __all__ = ["SETTINGS", "BY_NAME", "MAX_SURFACE_ENERGY", "DEFAULT_SNAPSHOT_TIMES_S", "DEFAULT_TIME_AFTER_CONTACT_S",
-           "DEFAULT_MAX_TIME_MIN_S", "DEFAULT_MAX_TIME_MAX_S", "DEFAULT_MAX_TIME_DIAMETERS", "SETTLE_PERIODS",
+           "DUMP_FORMATS", "DEFAULT_MAX_TIME_MIN_S", "DEFAULT_MAX_TIME_MAX_S", "DEFAULT_MAX_TIME_DIAMETERS", "SETTLE_PERIODS",
            "SETTLE_MIN_SAMPLES",
            "by_owner", "by_group", "by_table", "setting"]

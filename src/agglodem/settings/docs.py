@@ -23,7 +23,9 @@ preparation in docs/preparation.md, the study file in docs/study.md.
 A **config file** for one impact (`agglodem impact AGGLOMERATE --config run.toml --output DIR`) has
 the study file's `[material]`, `[model]` and `[run]` tables with the same keys, and in `[run]` also
 the settings a study sets otherwise: `velocity_m_s`, `rotation_seed`, `end_time_s`,
-`checkpoint_interval_s`, `threads`. Flags given beside `--config` override the file key by key.
+`checkpoint_interval_s`, `threads`, and the frames for ParaView and OVITO, which a study does not
+write: `dump_every_steps`, `dump_interval_s`, `dump_format` (docs/outputs.md). Flags given beside
+`--config` override the file key by key.
 Every run folder holds `run.toml`, the settings the run resolved to; `--config DIR/run.toml` runs
 it again, bit for bit. `agglodem config defaults` prints every setting in this form, with its
 unit, allowed values and default (settings the run derives when omitted are commented out).
@@ -138,7 +140,7 @@ def defaults_toml() -> str:
                     continue
                 from .config_file import config_key  # a config file's own [run] keys
 
-                s_key, note_extra = config_key(s), " (config file only; a study sets it otherwise)"
+                s_key, note_extra = config_key(s), " (config file only, not a study key)"
             else:
                 s_key, note_extra = s.toml, ""
             unit = f"[{s.unit}] " if s.unit else ""

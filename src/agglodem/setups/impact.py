@@ -12,8 +12,12 @@ classifies the regime (SPEC 10) and writes a run folder:
   summary.json     the result (written last: its presence marks a finished run)
   timeseries.h5    the sampled measurements, one dataset per quantity with units
   fragments.csv    the final fragment table
-  snapshots/       particles_NNNN.vtu, bonds_NNNN.vtu (ParaView; particles.pvd and
-                   bonds.pvd load them as a series) and snapshot_NNNN.h5 (for figures)
+  snapshots/       the frames: at the snapshot times, every dump_every_steps steps or
+                   dump_interval seconds, and at the end, as VTK (particles_NNNN.vtu,
+                   bonds_NNNN.vtu, wall_NNNN.vtu and their .pvd series, for ParaView) and/or
+                   LAMMPS dumps (particles_NNNN.lammpstrj, for OVITO); snapshot_NNNN.h5 at the
+                   snapshot times and the end, for the figures (`setups/frames.py`,
+                   docs/outputs.md)
   checkpoint.h5    while running; removed when the run has finished
   end_state.h5     the state the run ended in, in the checkpoint's form: `impact(...,
                    resume=True)` with a later end_time or a larger max_time continues
@@ -55,9 +59,7 @@ from ..config import check_known_keys
 from ..errors import AgglodemError, InputError, SettingWarning
 from ..io.atomic import atomic_path, atomic_write_json
 from ..io.checkpoint import load_checkpoint, save_checkpoint
-from ..io.hdf5_state import write_state
 from ..io.timeseries import TimeSeriesWriter
-from ..io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
 from ..physics.contact.model import as_model
 from ..physics.materials import default_time_step, particle_mass
 from ..physics.walls import PlaneWall
@@ -74,6 +76,7 @@ from ..settings.definitions import (
 )
 from ..settings.definitions import setting
 from ..settings.schema import validate
+from .frames import FrameLog, FrameWriter, dump_step_interval
 
 TIMESERIES_COLUMNS = {
     "time_s": "s",
@@ -104,6 +107,9 @@ class ImpactSettings:
     wall contact (None: max(1 ms, 4 D/V), at most 10 ms). dt [s]: None picks the Table 2
     step for V (SPEC 6). gap [m]: lowest surface above the wall at release.
     sample_interval [s]: time-series interval. snapshot_times [s]: after first contact.
+    dump_every_steps, or dump_interval [s]: a frame every so many steps, or so long, from the
+    release (None: none; not both). dump_format: the files of every frame, "vtk", "lammps"
+    or "both" (`setups/frames.py`, docs/outputs.md).
     early_stop: end once the outcome is settled (`ImpactTracker.decided`; without an
     end_time). settle_time [s]: the settling window (None: `settle_window`);
     energy_fraction [-]: the settling floor's f (`analysis/tracker.py`).
@@ -120,6 +126,9 @@ class ImpactSettings:
     gap: float = 1e-7
     sample_interval: float = 5e-7
     snapshot_times: tuple[float, ...] = DEFAULT_SNAPSHOT_TIMES_S
+    dump_every_steps: int | None = None
+    dump_interval: float | None = None
+    dump_format: str = "vtk"
     early_stop: bool = True
     settle_time: float | None = None
     energy_fraction: float = 1e-3
@@ -131,6 +140,9 @@ class ImpactSettings:
 
     def __post_init__(self):
         validate(self)  # ranges and units: agglodem.settings (docs/options.md)
+        if self.dump_every_steps is not None and self.dump_interval is not None:
+            raise InputError("dump_every_steps (--dump-every-steps) and dump_interval (--dump-interval) both set "
+                             "when frames are dumped: give one of them")
         object.__setattr__(self, "snapshot_times", tuple(sorted(float(t) for t in self.snapshot_times)))
 
     def to_dict(self):
@@ -279,8 +291,7 @@ class _RunState:
 
     tracker: ImpactTracker
     rows: list = field(default_factory=list)
-    next_snapshot: int = 0
-    snapshots_written: list = field(default_factory=list)
+    frames: FrameLog = field(default_factory=FrameLog)
     bonds_at_impact: tuple = ()
     coordination_initial: float = 0.0
     wall_time_s: float = 0.0
@@ -381,7 +392,12 @@ class ImpactRun:
                                coordination_initial=coordination_number(n, bonds["i"], bonds["j"]))
         self.sample_steps = max(1, int(round(settings.sample_interval / self.dt)))
         self.total_steps = int(round(self.end_time / self.dt))
-        self.snapshot_steps = [int(round((self.contact_time + t) / self.dt)) for t in settings.snapshot_times]
+        self.frames = FrameWriter(
+            None if self.output is None else self.output / "snapshots",
+            listed_steps=[int(round((self.contact_time + t) / self.dt)) for t in settings.snapshot_times],
+            dump_steps=dump_step_interval(self.dt, settings.dump_every_steps, settings.dump_interval),
+            dump_format=settings.dump_format, wall=self.wall, contact_time=self.contact_time,
+            contact_forces=self.contact_forces)
 
     # -- output folder ------------------------------------------------------
     @property
@@ -457,6 +473,8 @@ class ImpactRun:
         if not hasattr(state, "first_settled") or not hasattr(state.tracker, "_rest_since"):
             raise InputError(f"{path} was written by an agglodem from before runs ended at steady state; it cannot "
                              f"be continued: rerun with --overwrite")
+        if not hasattr(state, "frames"):  # written before frames had a log: its snapshots are the frames
+            state.frames = FrameLog.from_snapshots(state.snapshots_written, state.next_snapshot, self.dt)
         self.state = state
 
     def continue_run(self):
@@ -517,6 +535,8 @@ class ImpactRun:
         sim, st, s = self.sim, self.state, self.settings
         if sim.step == 0:
             self._sample()
+        self.frames.forget_unlogged(st.frames)  # frames after the checkpoint resumed from are written again
+        self.frames.observe(sim, st.frames)
         bar = None
         if progress:
             from tqdm import tqdm
@@ -538,14 +558,12 @@ class ImpactRun:
             while sim.step < self.total_steps and not st.stop_reason:
                 next_sample = (sim.step // self.sample_steps + 1) * self.sample_steps
                 target = min(next_sample, self.total_steps)
-                if st.next_snapshot < len(self.snapshot_steps):
-                    target = min(target, max(self.snapshot_steps[st.next_snapshot], sim.step + 1))
+                frame_step = self.frames.next_step(sim.step, st.frames)
+                if frame_step is not None:
+                    target = min(target, frame_step)
                 before = sim.step
                 sim.run_steps(target - sim.step)
-                while (st.next_snapshot < len(self.snapshot_steps)
-                       and sim.step >= self.snapshot_steps[st.next_snapshot]):
-                    self._snapshot()
-                    st.next_snapshot += 1
+                self.frames.observe(sim, st.frames)  # snapshots and dumps due here (setups/frames.py)
                 if sim.step % self.sample_steps == 0:
                     self._sample()
                     decided, reason = st.tracker.decided()
@@ -627,35 +645,6 @@ class ImpactRun:
         g = np.array([0.0, 0.0, -GRAVITY_M_S2])
         return sim.masses[:, None] * (sim.acc - g)
 
-    def _snapshot(self):
-        if self.output is None:
-            return
-        sim, st = self.sim, self.state
-        k = len(st.snapshots_written)
-        bonds = sim.bonds()
-        n = sim.radii.shape[0]
-        labels = fragment_labels(n, bonds["i"], bonds["j"])
-        force = np.linalg.norm(self.contact_forces(), axis=1)
-        force[~sim.active] = 0.0
-        coordination = np.bincount(bonds["i"], minlength=n) + np.bincount(bonds["j"], minlength=n)
-        snap = self.output / "snapshots"
-        write_particles_vtu(snap / f"particles_{k:04d}.vtu", sim.positions, sim.radii, point_data={
-            "velocity_m_s": sim.velocities, "contact_force_n": force, "fragment_id": labels,
-            "coordination": coordination, "active": sim.active})
-        write_bonds_vtu(snap / f"bonds_{k:04d}.vtu", sim.positions, bonds["i"], bonds["j"], cell_data={
-            "normal_force_n": bonds["normal_force"], "tensile": bonds["normal_force"] < 0,
-            "overlap_m": bonds["overlap"]})
-        write_state(snap / f"snapshot_{k:04d}.h5", "snapshot", {
-            "positions": sim.positions, "radii": sim.radii, "velocities": sim.velocities,
-            "contact_force": force, "fragment_id": labels, "bond_i": bonds["i"], "bond_j": bonds["j"],
-            "bond_normal_force": bonds["normal_force"], "active": sim.active,
-        }, attrs={"time_s": sim.time, "time_after_contact_s": sim.time - self.contact_time},
-            units={"contact_force": "N", "fragment_id": "1", "bond_i": "1", "bond_j": "1",
-                   "bond_normal_force": "N", "active": "1"})
-        st.snapshots_written.append((sim.time, k))
-        for kind in ("particles", "bonds"):
-            write_pvd(snap / f"{kind}.pvd", [(t, f"{kind}_{i:04d}.vtu") for t, i in st.snapshots_written])
-
     def _finish(self):
         sim, st, s = self.sim, self.state, self.settings
         if not st.rows or st.rows[-1]["time_s"] != sim.time:
@@ -714,8 +703,7 @@ class ImpactRun:
         }
         series = {k: np.array([r[k] for r in st.rows]) for k in TIMESERIES_COLUMNS}
         if self.output is not None:
-            if not st.snapshots_written or st.snapshots_written[-1][0] != sim.time:
-                self._snapshot()  # the end state, unless a listed snapshot time was the end (one per time)
+            self.frames.finish(sim, st.frames)  # the end frame, unless one was written at this step
             with TimeSeriesWriter(self.output / "timeseries.h5", TIMESERIES_COLUMNS,
                                   attrs={"velocity_m_s": s.velocity,
                                          "surface_energy_j_m2": float(self.agglomerate.surface_energy),
@@ -732,8 +720,10 @@ class ImpactRun:
 
 #: Config entries that may change when a run is resumed or continued: where it ends.
 END_KEYS = ("end_time_s", "fixed_end", "max_time_s", "impact.end_time", "impact.max_time", "impact.early_stop")
-#: Entries that never decide a result: paths, versions, threads, checkpoints.
-IGNORED_KEYS = ("agglodem_version", "agglomerate.path", "impact.threads", "impact.checkpoint_interval")
+#: Entries that never decide a result: paths, versions, threads, checkpoints, frames (a resume may change
+#: the dumps: the frames written so far stay, the later ones follow the new settings).
+IGNORED_KEYS = ("agglodem_version", "agglomerate.path", "impact.threads", "impact.checkpoint_interval",
+                "impact.dump_every_steps", "impact.dump_interval", "impact.dump_format")
 
 
 def _flatten(d, prefix=""):
