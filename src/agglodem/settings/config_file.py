@@ -5,7 +5,8 @@ A config file has the study file's tables and keys (the "study file" column of d
 For one impact: [material] (material and wall settings), [model] (contact model) and [run]
 (impact run settings), and, only here, the [run] settings a study sets otherwise:
 `velocity_m_s` (a study's axis), `rotation_seed`, `end_time_s`, `checkpoint_interval_s`,
-`threads`. For a build: [material], [model], [agglomerate] (`n_particles`, `diameter_m`, `seed`,
+`threads`, and the frames a study does not write: `dump_every_steps`, `dump_interval_s`,
+`dump_format` (docs/outputs.md). For a build: [material], [model], [agglomerate] (`n_particles`, `diameter_m`, `seed`,
 and, only here, `surface_energies_j_m2`) and [agglomerate.preparation]. Flags given on the
 command line override the file key by key.
 

@@ -30,7 +30,9 @@ preparation in docs/preparation.md, the study file in docs/study.md.
 A **config file** for one impact (`agglodem impact AGGLOMERATE --config run.toml --output DIR`) has
 the study file's `[material]`, `[model]` and `[run]` tables with the same keys, and in `[run]` also
 the settings a study sets otherwise: `velocity_m_s`, `rotation_seed`, `end_time_s`,
-`checkpoint_interval_s`, `threads`. Flags given beside `--config` override the file key by key.
+`checkpoint_interval_s`, `threads`, and the frames for ParaView and OVITO, which a study does not
+write: `dump_every_steps`, `dump_interval_s`, `dump_format` (docs/outputs.md). Flags given beside
+`--config` override the file key by key.
 Every run folder holds `run.toml`, the settings the run resolved to; `--config DIR/run.toml` runs
 it again, bit for bit.
 

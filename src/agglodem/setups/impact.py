@@ -12,8 +12,12 @@ classifies the regime (docs/model.md#regimes) and writes a run folder:
   summary.json     the result (written last: its presence marks a finished run)
   timeseries.h5    the sampled measurements, one dataset per quantity with units
   fragments.csv    the final fragment table
-  snapshots/       particles_NNNN.vtu, bonds_NNNN.vtu (ParaView; particles.pvd and
-                   bonds.pvd load them as a series) and snapshot_NNNN.h5 (for figures)
+  snapshots/       the frames: at the snapshot times, every dump_every_steps steps or
+                   dump_interval seconds, and at the end, as VTK (particles_NNNN.vtu,
+                   bonds_NNNN.vtu, wall_NNNN.vtu and their .pvd series, for ParaView) and/or
+                   LAMMPS dumps (particles_NNNN.lammpstrj, for OVITO); snapshot_NNNN.h5 at the
+                   snapshot times and the end, for the figures (`setups/frames.py`,
+                   docs/outputs.md)
   checkpoint.h5    while running; removed when the run has finished
   end_state.h5     the state the run ended in, in the checkpoint's form: `impact(...,
                    resume=True)` with a later end_time or a larger max_time continues
@@ -55,9 +59,7 @@ from ..config import check_known_keys
 from ..errors import AgglodemError, InputError, SettingWarning
 from ..io.atomic import atomic_path, atomic_write_json
 from ..io.checkpoint import load_checkpoint, save_checkpoint
-from ..io.hdf5_state import write_state
 from ..io.timeseries import TimeSeriesWriter
-from ..io.vtk import write_bonds_vtu, write_particles_vtu, write_pvd
 from ..physics.contact.model import as_model
 from ..integrate.time_step import AdaptiveStep
 from ..physics.materials import default_time_step, particle_mass
@@ -75,6 +77,7 @@ from ..settings.definitions import (
 )
 from ..settings.definitions import setting
 from ..settings.schema import validate
+from .frames import FrameLog, FrameWriter, dump_step_interval
 
 TIMESERIES_COLUMNS = {
     "time_s": "s",
@@ -107,6 +110,9 @@ class ImpactSettings:
     interval from the state, never below Table 2's; `integrate/time_step.py`). gap [m]: lowest
     surface above the wall at release.
     sample_interval [s]: time-series interval. snapshot_times [s]: after first contact.
+    dump_every_steps, or dump_interval [s]: a frame every so many steps, or so long, from the
+    release (None: none; not both). dump_format: the files of every frame, "vtk", "lammps"
+    or "both" (`setups/frames.py`, docs/outputs.md).
     early_stop: end once the outcome is settled (`ImpactTracker.decided`; without an
     end_time). settle_time [s]: the settling window (None: `settle_window`);
     energy_fraction [-]: the settling floor's f (`analysis/tracker.py`).
@@ -124,6 +130,9 @@ class ImpactSettings:
     gap: float = 1e-7
     sample_interval: float = 5e-7
     snapshot_times: tuple[float, ...] = DEFAULT_SNAPSHOT_TIMES_S
+    dump_every_steps: int | None = None
+    dump_interval: float | None = None
+    dump_format: str = "vtk"
     early_stop: bool = True
     settle_time: float | None = None
     energy_fraction: float = 1e-3
@@ -138,6 +147,9 @@ class ImpactSettings:
         if self.time_step == "adaptive" and self.dt is not None:
             raise InputError(f"dt = {self.dt:g} s is a fixed step and time_step = \"adaptive\" chooses it: give one "
                              f"of them (drop --dt, or use --time-step table2)")
+        if self.dump_every_steps is not None and self.dump_interval is not None:
+            raise InputError("dump_every_steps (--dump-every-steps) and dump_interval (--dump-interval) both set "
+                             "when frames are dumped: give one of them")
         object.__setattr__(self, "snapshot_times", tuple(sorted(float(t) for t in self.snapshot_times)))
 
     def to_dict(self):
@@ -286,8 +298,7 @@ class _RunState:
 
     tracker: ImpactTracker
     rows: list = field(default_factory=list)
-    next_snapshot: int = 0
-    snapshots_written: list = field(default_factory=list)
+    frames: FrameLog = field(default_factory=FrameLog)
     bonds_at_impact: tuple = ()
     coordination_initial: float = 0.0
     wall_time_s: float = 0.0
@@ -396,7 +407,16 @@ class ImpactRun:
         self.state.step_record = self.stepper.first_record() if self.adaptive else None
         self.sample_steps = max(1, int(round(settings.sample_interval / self.dt)))
         self.total_steps = int(round(self.end_time / self.dt))
-        self.snapshot_steps = [int(round((self.contact_time + t) / self.dt)) for t in settings.snapshot_times]
+        # the frames' steps: with a fixed dt counted once; adaptive, from times at the current dt
+        self.frames = FrameWriter(
+            None if self.output is None else self.output / "snapshots",
+            listed_times=[self.contact_time + t for t in settings.snapshot_times], step_of=self._step_of,
+            time_of=self._time_of,
+            dump_steps=(settings.dump_every_steps if self.adaptive
+                        else dump_step_interval(self.dt, settings.dump_every_steps, settings.dump_interval)),
+            dump_interval=settings.dump_interval if self.adaptive else None,
+            dump_format=settings.dump_format, wall=self.wall, contact_time=self.contact_time,
+            contact_forces=self.contact_forces)
 
     # -- output folder ------------------------------------------------------
     @property
@@ -472,6 +492,8 @@ class ImpactRun:
         if not hasattr(state, "first_settled") or not hasattr(state.tracker, "_rest_since"):
             raise InputError(f"{path} was written by an agglodem from before runs ended at steady state; it cannot "
                              f"be continued: rerun with --overwrite")
+        if not hasattr(state, "frames"):  # written before frames had a log: its snapshots are the frames
+            state.frames = FrameLog.from_snapshots(state.snapshots_written, state.next_snapshot, self.dt)
         self.state = state
 
     def continue_run(self):
@@ -532,6 +554,8 @@ class ImpactRun:
         sim, st, s = self.sim, self.state, self.settings
         if sim.step == 0:
             self._sample()
+        self.frames.forget_unlogged(st.frames)  # frames after the checkpoint resumed from are written again
+        self.frames.observe(sim, st.frames)
         bar = None
         if progress:
             from tqdm import tqdm
@@ -552,18 +576,16 @@ class ImpactRun:
     def _loop(self, bar, started, last_checkpoint, interrupted):
         """The steps of `run`; a Ctrl-C (`interrupted`) stops it at a checkpoint (`RunInterrupted`)."""
         sim, st, s = self.sim, self.state, self.settings
-        n_snapshots = len(s.snapshot_times)
         try:
             while not st.stop_reason and sim.step < self._end_step():
                 next_sample = self._next_sample_step()
                 target = min(next_sample, self._end_step())
-                if st.next_snapshot < n_snapshots:
-                    target = min(target, max(self._snapshot_step(st.next_snapshot), sim.step + 1))
+                frame_step = self.frames.next_step(sim.step, st.frames)
+                if frame_step is not None:
+                    target = min(target, frame_step)
                 before, time_before = sim.step, sim.time
                 sim.run_steps(target - sim.step)
-                while st.next_snapshot < n_snapshots and sim.step >= self._snapshot_step(st.next_snapshot):
-                    self._snapshot()
-                    st.next_snapshot += 1
+                self.frames.observe(sim, st.frames)  # snapshots and dumps due here (setups/frames.py)
                 if sim.step == next_sample:
                     self._sample()
                     decided, reason = st.tracker.decided()
@@ -613,11 +635,6 @@ class ImpactRun:
 
     def _end_step(self):
         return self.total_steps if not self.adaptive else self._step_of(self.end_time)
-
-    def _snapshot_step(self, k):
-        if not self.adaptive:
-            return self.snapshot_steps[k]
-        return self._step_of(self.contact_time + self.settings.snapshot_times[k])
 
     def _end_reason(self, decided, reason):
         """stop_reason of a run that the settling rules did not end."""
@@ -678,35 +695,6 @@ class ImpactRun:
         sim = self.sim
         g = np.array([0.0, 0.0, -GRAVITY_M_S2])
         return sim.masses[:, None] * (sim.acc - g)
-
-    def _snapshot(self):
-        if self.output is None:
-            return
-        sim, st = self.sim, self.state
-        k = len(st.snapshots_written)
-        bonds = sim.bonds()
-        n = sim.radii.shape[0]
-        labels = fragment_labels(n, bonds["i"], bonds["j"])
-        force = np.linalg.norm(self.contact_forces(), axis=1)
-        force[~sim.active] = 0.0
-        coordination = np.bincount(bonds["i"], minlength=n) + np.bincount(bonds["j"], minlength=n)
-        snap = self.output / "snapshots"
-        write_particles_vtu(snap / f"particles_{k:04d}.vtu", sim.positions, sim.radii, point_data={
-            "velocity_m_s": sim.velocities, "contact_force_n": force, "fragment_id": labels,
-            "coordination": coordination, "active": sim.active})
-        write_bonds_vtu(snap / f"bonds_{k:04d}.vtu", sim.positions, bonds["i"], bonds["j"], cell_data={
-            "normal_force_n": bonds["normal_force"], "tensile": bonds["normal_force"] < 0,
-            "overlap_m": bonds["overlap"]})
-        write_state(snap / f"snapshot_{k:04d}.h5", "snapshot", {
-            "positions": sim.positions, "radii": sim.radii, "velocities": sim.velocities,
-            "contact_force": force, "fragment_id": labels, "bond_i": bonds["i"], "bond_j": bonds["j"],
-            "bond_normal_force": bonds["normal_force"], "active": sim.active,
-        }, attrs={"time_s": sim.time, "time_after_contact_s": sim.time - self.contact_time},
-            units={"contact_force": "N", "fragment_id": "1", "bond_i": "1", "bond_j": "1",
-                   "bond_normal_force": "N", "active": "1"})
-        st.snapshots_written.append((sim.time, k))
-        for kind in ("particles", "bonds"):
-            write_pvd(snap / f"{kind}.pvd", [(t, f"{kind}_{i:04d}.vtu") for t, i in st.snapshots_written])
 
     @property
     def time_step_rule(self):
@@ -782,8 +770,7 @@ class ImpactRun:
         }
         series = {k: np.array([r[k] for r in st.rows]) for k in TIMESERIES_COLUMNS}
         if self.output is not None:
-            if not st.snapshots_written or st.snapshots_written[-1][0] != sim.time:
-                self._snapshot()  # the end state, unless a listed snapshot time was the end (one per time)
+            self.frames.finish(sim, st.frames)  # the end frame, unless one was written at this step
             with TimeSeriesWriter(self.output / "timeseries.h5", TIMESERIES_COLUMNS,
                                   attrs={"velocity_m_s": s.velocity,
                                          "surface_energy_j_m2": float(self.agglomerate.surface_energy),
@@ -800,8 +787,10 @@ class ImpactRun:
 
 #: Config entries that may change when a run is resumed or continued: where it ends.
 END_KEYS = ("end_time_s", "fixed_end", "max_time_s", "impact.end_time", "impact.max_time", "impact.early_stop")
-#: Entries that never decide a result: paths, versions, threads, checkpoints.
-IGNORED_KEYS = ("agglodem_version", "agglomerate.path", "impact.threads", "impact.checkpoint_interval")
+#: Entries that never decide a result: paths, versions, threads, checkpoints, frames (a resume may change
+#: the dumps: the frames written so far stay, the later ones follow the new settings).
+IGNORED_KEYS = ("agglodem_version", "agglomerate.path", "impact.threads", "impact.checkpoint_interval",
+                "impact.dump_every_steps", "impact.dump_interval", "impact.dump_format")
 
 
 def _flatten(d, prefix=""):
