@@ -51,10 +51,13 @@ def main():
     parser.add_argument("--agglomerate", default=str(DEFAULT_AGGLOMERATE))
     parser.add_argument("--steps", type=int, default=1500)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--spincounts", nargs="+", default=None,
+                        help="GOMP_SPINCOUNT values to time (default: agglodem's and libgomp's 300000)")
     args = parser.parse_args()
     from agglodem.threads import GOMP_SPINCOUNT
 
-    codes = [(f"spin {GOMP_SPINCOUNT}", None), ("spin 300000", "300000")]
+    codes = ([(f"spin {c}", c) for c in args.spincounts] if args.spincounts
+             else [(f"spin {GOMP_SPINCOUNT}", None), ("spin 300000", "300000")])
     cases = (("alone, 1 thread", 1, 1), ("alone, 2 threads", 1, 2), ("two at once, 2 threads each", 2, 2),
              ("two at once, 1 thread each", 2, 1))
     results = {(c, k): [] for c, _ in codes for k, _, _ in cases}

@@ -47,9 +47,10 @@ def engine_cached() -> bool | None:
         return None
 
 
-def _say_if_compiling():
-    """Print once per process, before a run with a progress bar, that numba compiles the engine
-    when its cache does not hold it (a first run after installing or updating: minutes at 0 %)."""
+def say_if_compiling():
+    """Print once per process that numba compiles the engine when its cache does not hold it (a
+    first run after installing or updating: minutes at 0 %). Called before a run with a progress
+    bar, and by the commands before they set up their first Simulation, which compiles already."""
     global _compile_notice_given
     if _compile_notice_given:
         return
@@ -311,7 +312,7 @@ class Simulation:
         if progress:
             from tqdm import tqdm
 
-            _say_if_compiling()
+            say_if_compiling()
             bar = tqdm(total=n_steps, unit="step", desc="simulating", leave=False, dynamic_ncols=True)
         chunk = callback_steps or CHUNK_STEPS
         done = 0

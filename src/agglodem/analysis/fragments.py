@@ -1,8 +1,8 @@
-"""Fragments: connected components of the bond graph and their properties (SPEC 9, 10).
+"""Fragments: connected components of the bond graph and their properties (docs/model.md#measurements, #regimes).
 
 A fragment is a connected component of the graph whose edges are the bonded pairs,
 stretched bonds (-alpha_F <= alpha < 0) included; a primary particle is a fragment of
-size 1 and the largest fragment is the parent (SPEC 9). Labels are canonical: 0 is
+size 1 and the largest fragment is the parent (docs/model.md#measurements). Labels are canonical: 0 is
 the largest fragment, then sizes decrease, and fragments of equal size are ordered by
 their smallest member index, so the same partition always gets the same labels.
 
@@ -20,11 +20,11 @@ from agglodem._jit import JIT
 from agglodem.errors import InputError
 
 GRAVITY = 9.81
-"""Magnitude of the gravitational acceleration g [m/s^2] (SPEC 1)."""
+"""Magnitude of the gravitational acceleration g [m/s^2] (docs/model.md#conventions)."""
 
 
 def fragment_labels(n_particles, bond_i, bond_j):
-    """Canonical fragment label of each particle (SPEC 9).
+    """Canonical fragment label of each particle (docs/model.md#measurements).
 
     n_particles: N; bond_i, bond_j: (B,) int indices of the bonded pairs.
     Returns (N,) int64 labels: 0 for the largest fragment, then by decreasing size,
@@ -76,7 +76,7 @@ def fragment_sizes(labels):
 
 
 class FragmentProperties(NamedTuple):
-    """Per-fragment arrays, indexed by fragment label (SPEC 9, 10)."""
+    """Per-fragment arrays, indexed by fragment label (docs/model.md#measurements, #regimes)."""
 
     size: np.ndarray
     """Number of member particles."""
@@ -99,7 +99,7 @@ def fragment_properties(labels, positions, velocities, radii, masses, wall_conta
 
     labels: (N,) from `fragment_labels`; positions [m], velocities [m/s]: (N, 3);
     radii [m], masses [kg]: (N,); wall_contact: (N,) bool; gravity: g [m/s^2].
-    The apex is the height of the lowest surface at the top of the flight (SPEC 10):
+    The apex is the height of the lowest surface at the top of the flight (docs/model.md#regimes):
     constant during a ballistic flight, so it may be evaluated at any instant of it.
     """
     labels = np.asarray(labels, dtype=np.int64)
@@ -123,7 +123,7 @@ def fragment_properties(labels, positions, velocities, radii, masses, wall_conta
 def fragment_table(
     labels, positions, velocities, radii, masses, wall_contact, impact_speed, gravity=GRAVITY, active=None
 ):
-    """Final fragment table, one row per fragment in label order (SPEC 9).
+    """Final fragment table, one row per fragment in label order (docs/model.md#measurements).
 
     Inputs as for `fragment_properties`; impact_speed: V [m/s]. Columns: fragment,
     size, fragment_fraction (size/N), centre_{x,y,z}_m (mass-weighted),

@@ -138,6 +138,8 @@ def _build(surface_energy, more_surface_energies, output, overwrite, config_file
         diameter = preparation.pop("diameter", setting("diameter").default)
         settings = PreparationSettings(**preparation)
         _, gammas = check_surface_energies(gammas)
+        from ..simulation import say_if_compiling
+        say_if_compiling()  # the first Simulation compiles the engine
         family = iter_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings,
                              material=material(materials), model=contact_model(models) if models else None,
                              progress=progress, threads=threads)  # checks its input; builds when iterated

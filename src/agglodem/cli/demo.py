@@ -57,6 +57,8 @@ def command(particles, output, seed, threads, overwrite):
         click.echo(f"building {particles} primaries, one packing, gamma = {', '.join(f'{g:g}' for g in gammas)} "
                    "J/m^2")
         start = time.monotonic()
+        from ..simulation import say_if_compiling
+        say_if_compiling()  # the first Simulation compiles the engine
         family = build_agglomerate(particles, surface_energy=gammas, seed=seed, progress=True, threads=threads)
         for agg in family:
             path = paths[agg.surface_energy]

@@ -56,6 +56,8 @@ def command(agglomerate, output, overwrite, resume, config_file, figures, **kwar
         from ..setups.agglomerate import load_agglomerate
 
         base = load_agglomerate(agglomerate)
+    from ..simulation import say_if_compiling
+    say_if_compiling()  # the first Simulation compiles the engine
     try:
         result = impact(
             agglomerate, settings.pop("velocity"), output=output, overwrite=overwrite, resume=resume, progress=True,

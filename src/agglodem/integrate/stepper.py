@@ -1,4 +1,4 @@
-"""Velocity Verlet for translation and rotation, with the force loop (SPEC 1, 5, 6).
+"""Velocity Verlet for translation and rotation, with the force loop (docs/model.md#conventions, #damping, #motion-and-time-step).
 
 One step:
   1. kick-drift (prange over particles): v += dt/2 a, w += dt/2 dw/dt, x += dt v;
@@ -7,7 +7,7 @@ One step:
      (see kick_drift), rebuild the list;
   3. contact forces (one prange over blocks of pairs, then blocks of particles per
      wall): each pair or particle-wall contact writes its own force and torques and
-     updates its own history row, with half-step velocities (SPEC 5);
+     updates its own history row, with half-step velocities (docs/model.md#damping);
   4. gather and kick (prange over particles): sum the pair terms in the fixed order
      of the CSR index, add the wall terms and body forces, v += dt/2 a.
 Pair and wall contacts run the one contact-model composition, physics/contact/compose.py.
@@ -40,7 +40,7 @@ class BodyForces(NamedTuple):
     """Accelerations on every particle [m/s^2], and a preparation drag rate [1/s].
 
     gravity (gx, gy, gz); a centripetal pull of magnitude `centripetal` towards
-    (cx, cy, cz) (SPEC 7); drag -drag_rate * v (0 outside preparation).
+    (cx, cy, cz) (docs/preparation.md); drag -drag_rate * v (0 outside preparation).
     """
 
     gx: float
@@ -81,7 +81,7 @@ def uniform_constants(radii, masses, pair_params, flags):
 
 
 class Domain(NamedTuple):
-    """Axis-aligned box [m]; particles that leave it stop interacting (SPEC 8)."""
+    """Axis-aligned box [m]; particles that leave it stop interacting (docs/model.md#impact-runs)."""
 
     enabled: bool
     lo_x: float
@@ -98,7 +98,7 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     """First half kick and drift, and exits from the domain; True when the neighbour list must be rebuilt.
 
     A particle outside the domain after its drift is taken out of the force loop
-    and its exit (step number `step`, velocity) recorded (SPEC 8): every step, so
+    and its exit (step number `step`, velocity) recorded (docs/model.md#impact-runs): every step, so
     that an exit is recorded at its step whatever the skin.
 
     Pair distances change only by relative motion: if every displacement d_i since
@@ -194,7 +194,7 @@ def pair_separation(i, j, positions, radii):
 
 @njit(**INLINE)
 def contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas):
-    """Relative velocity of i at the contact [m/s]: v_c = v_i - v_j + (l_i w_i + l_j w_j) x n (SPEC 1)."""
+    """Relative velocity of i at the contact [m/s]: v_c = v_i - v_j + (l_i w_i + l_j w_j) x n (docs/model.md#conventions)."""
     wx = li * omegas[i, 0] + lj * omegas[j, 0]
     wy = li * omegas[i, 1] + lj * omegas[j, 1]
     wz = li * omegas[i, 2] + lj * omegas[j, 2]
@@ -276,7 +276,7 @@ def _pair_terms(stage, rows, m, terms):
         p = rows[k]
         nx, ny, nz = stage[NX, k], stage[NY, k], stage[NZ, k]
         tx, ty, tz = stage[TANGENTIAL_X, k], stage[TANGENTIAL_Y, k], stage[TANGENTIAL_Z, k]
-        # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (SPEC 1)
+        # M_i = l_i n x F_t,i and M_j = l_j n x F_t,i (docs/model.md#conventions)
         cx = ny * tz - nz * ty
         cy = nz * tx - nx * tz
         cz = nx * ty - ny * tx
@@ -365,7 +365,7 @@ def _wall_terms(stage, rows, m, wall_terms):
 def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
                    walls, wall_hf, wall_hi, wall_terms, dt, params, flags, consts):
     """Every contact writes its terms: each listed pair its row of `terms` (force on i, torques on
-    i and j [N, N m]), each (wall w, particle i) its row w n + i of `wall_terms` (SPEC 1, 3-5).
+    i and j [N, N m]), each (wall w, particle i) its row w n + i of `wall_terms` (docs/model.md#conventions, #normal-contact-5).
 
     One prange over the blocks of BLOCK pairs, then the blocks of BLOCK particles of
     each wall: a block is staged (`_stage_pairs`, `_stage_wall`), the contact model

@@ -1,4 +1,4 @@
-"""Materials and effective contact properties (SPEC 2, paper Table 1).
+"""Materials and effective contact properties (docs/model.md#material-and-defaults, paper Table 1).
 
 `Material` is what a user sets (SI units, defaults from paper Table 2).
 `ContactParameters` is the NamedTuple of floats the kernels receive, one for
@@ -21,9 +21,9 @@ class Material:
 
     density : rho [kg/m^3]; youngs_modulus : E [Pa]; poisson_ratio : nu [-];
     friction : mu particle-particle [-]; restitution : e particle-particle [-];
-    surface_energy : gamma particle-particle [J/m^2], pull-off P_c = 3 pi gamma R* (SPEC 3).
+    surface_energy : gamma particle-particle [J/m^2], pull-off P_c = 3 pi gamma R* (docs/model.md#normal-contact).
     wall_* : the wall's own E [Pa], nu, mu, e and gamma [J/m^2]; E and nu default to the
-    particle values (a deformable wall of the same material, SPEC 2), gamma to 0 (Hertz wall).
+    particle values (a deformable wall of the same material, docs/model.md#material-and-defaults), gamma to 0 (Hertz wall).
     """
 
     density: float = 1490.0
@@ -106,7 +106,7 @@ def particle_mass(radius, density):
 
 
 def rayleigh_time(radius, density, youngs_modulus, poisson_ratio):
-    """T_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766) [s] (SPEC 6)."""
+    """T_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766) [s] (docs/model.md#motion-and-time-step)."""
     g = shear_modulus(youngs_modulus, poisson_ratio)
     return math.pi * radius * math.sqrt(density / g) / (0.1631 * poisson_ratio + 0.8766)
 
@@ -170,7 +170,7 @@ TABLE2_TIME_STEPS = ((0.02, 1.3e-8), (0.5, 5.3e-9), (math.inf, 1.1e-9))
 
 
 def default_time_step(impact_speed, radius, material: Material):
-    """Default dt [s] for an impact at V [m/s] (SPEC 6, paper Table 2).
+    """Default dt [s] for an impact at V [m/s] (docs/model.md#motion-and-time-step, paper Table 2).
 
     1.3e-8 s for V <= 0.02, 5.3e-9 s for V <= 0.5, 1.1e-9 s above, for the default
     material; another material gets the same fractions of its Rayleigh time.

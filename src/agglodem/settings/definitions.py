@@ -24,7 +24,7 @@ DUMP_FORMATS = ("vtk", "lammps", "both")
 DEFAULT_TIME_AFTER_CONTACT_S = 200e-6
 
 #: The cap on the time after the first wall contact, max_time: max(MIN, DIAMETERS D/V), at
-#: most MAX [s] (SPEC 8; D the agglomerate diameter).
+#: most MAX [s] (docs/model.md#impact-runs; D the agglomerate diameter).
 DEFAULT_MAX_TIME_MIN_S = 1e-3
 DEFAULT_MAX_TIME_MAX_S = 10e-3
 DEFAULT_MAX_TIME_DIAMETERS = 4.0
@@ -152,7 +152,7 @@ SETTINGS = (
             "time", 5e-6, range="(0, inf)", table="agglomerate", advised="[1e-7, 1e-3]",
             advised_why="primaries of 0.1-1000 µm: the preparation's stage times are set for them",
             mistaken_units=(("µm", 1e-6),)),
-    # -- impact run (SPEC 8; the study file's [run]) --
+    # -- impact run (docs/model.md#impact-runs; the study file's [run]) --
     _run("velocity", "m/s", "impact speed V, normal to the wall (a study axis); refused above the speed that would "
          "press a primary more than its radius into the wall (Hertz; 97 m/s for 5 µm primaries of the default "
          "material)", None, "(0, inf)",

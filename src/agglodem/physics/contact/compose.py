@@ -81,7 +81,7 @@ _STEP_SCALAR, _STEP_PEELING, _STEP_MINDLIN, _STEP_LINEAR = 0.0, 1.0, 2.0, 3.0
 
 @njit(**JIT)
 def reset_history(hf, hi, row):
-    """Forget a contact's history (a broken bond has no memory; SPEC 3). Keeps BREAKS."""
+    """Forget a contact's history (a broken bond has no memory; docs/model.md#normal-contact). Keeps BREAKS."""
     for c in range(hf.shape[1]):
         hf[row, c] = 0.0
     hi[row, BONDED] = 0
@@ -92,7 +92,7 @@ def reset_history(hf, hi, row):
 
 @njit(**JIT)
 def contact_constants(surface_energy, radius_i, radius_j, reduced_radius, effective_modulus, flags):
-    """(P_c [N], a0 [m], break overlap [m], maximum-tension overlap [m]) of a contact (SPEC 3).
+    """(P_c [N], a0 [m], break overlap [m], maximum-tension overlap [m]) of a contact (docs/model.md#normal-contact).
 
     The normal law's constants: radius_j = 0 marks the wall (R* = R_i). A contact
     without adhesion (gamma = 0, or the Hertz normal law) gives zeros.
@@ -111,7 +111,7 @@ def contact_constants(surface_energy, radius_i, radius_j, reduced_radius, effect
 
 @njit(**INLINE)
 def begin_contact(hf, hi, row, overlap, p_c, break_overlap, flags):
-    """Bond bookkeeping of a contact at overlap alpha [m] (the normal law's life cycle, SPEC 3).
+    """Bond bookkeeping of a contact at overlap alpha [m] (the normal law's life cycle, docs/model.md#normal-contact).
 
     Breaks a bond stretched past `break_overlap` (history reset, one more break
     counted) and forms one at alpha >= 0 (alpha > 0 without adhesion).
@@ -173,13 +173,13 @@ def stage_contact(stage, rows, m, row, overlap, nx, ny, nz, vcx, vcy, vcz, forme
 
 @njit(**INLINE)
 def invert_jkr(hf, row, overlap, reduced_radius, a0):
-    """t = sqrt(a/a0) of an adhesive contact at overlap alpha, into its history row (SPEC 3)."""
+    """t = sqrt(a/a0) of an adhesive contact at overlap alpha, into its history row (docs/model.md#normal-contact)."""
     hf[row, JKR_ROOT] = jkr_root_warm(overlap * reduced_radius / (a0 * a0), hf[row, JKR_ROOT])
 
 
 @njit(**INLINE)
 def jkr_state(t, p_c, a0, effective_modulus):
-    """(a [m], P [N], k_n = dP/dalpha [N/m]) of an adhesive contact from t = sqrt(a/a0) (SPEC 3).
+    """(a [m], P [N], k_n = dP/dalpha [N/m]) of an adhesive contact from t = sqrt(a/a0) (docs/model.md#normal-contact).
 
     k_n = 2E*a (6x - 3)/(6x - 1) with x = (a/a0)^(3/2) = t^3 (Table 1).
     """
@@ -189,7 +189,7 @@ def jkr_state(t, p_c, a0, effective_modulus):
 
 @njit(**INLINE)
 def hertz_state(overlap, reduced_radius, effective_modulus):
-    """(a [m], P [N], k_n [N/m]) of a non-adhesive contact (SPEC 3)."""
+    """(a [m], P [N], k_n [N/m]) of a non-adhesive contact (docs/model.md#normal-contact)."""
     a = hertz_contact_radius(overlap, reduced_radius)
     return a, hertz_normal_force(overlap, reduced_radius, effective_modulus), 2.0 * effective_modulus * a
 
@@ -204,7 +204,7 @@ def normal_state(t, overlap, reduced_radius, p_c, a0, effective_modulus):
 
 @njit(**INLINE)
 def damping_stiffness(a, k_n, effective_modulus, flags):
-    """The stiffness in the normal dashpot [N/m]: k_n = dP/dalpha (default) or 2 E* a (SPEC 5)."""
+    """The stiffness in the normal dashpot [N/m]: k_n = dP/dalpha (default) or 2 E* a (docs/model.md#damping)."""
     return k_n if flags.normal_damping_stiffness == DAMPING_STIFFNESS_JKR else 2.0 * effective_modulus * a
 
 
@@ -220,7 +220,7 @@ def prepare_from_state(a, p, k_n, overlap, nx, ny, nz, vcx, vcy, vcz, fx, fy, fz
     """
     e_star = params.effective_modulus
     k_damp = damping_stiffness(a, k_n, e_star, flags)
-    # relative velocity split (SPEC 1)
+    # relative velocity split (docs/model.md#conventions)
     vn = vcx * nx + vcy * ny + vcz * nz
     vtx, vty, vtz = vcx - vn * nx, vcy - vn * ny, vcz - vn * nz
     f_dn = normal_damping_force(params.damping, reduced_mass, k_damp, vn)
@@ -257,7 +257,7 @@ def _prepare_into(stage, k, a, p, k_n, params, flags):
 def damped_contact_force(nx, ny, nz, p, f_dn, ftx, fty, ftz, vtx, vty, vtz, k_t, sliding, reduced_mass, damping):
     """(force on i [N] (3), whole tangential force [N] (3)) from P, the normal dashpot and the spring F_t.
 
-    Tangential damping acts after the sliding limit, not while sliding (SPEC 5).
+    Tangential damping acts after the sliding limit, not while sliding (docs/model.md#damping).
     """
     if not sliding:
         c_t = tangential_damping_coefficient(damping, reduced_mass, k_t)
@@ -364,7 +364,7 @@ def contact_finish(hf, hi, row, nx, ny, nz, p, f_dn, vtx, vty, vtz, fx, fy, fz, 
 
     Returns (force on i [N] (3), whole tangential force on i [N] (3)).
     """
-    # slip over the step: v_t dt (SPEC 1)
+    # slip over the step: v_t dt (docs/model.md#conventions)
     (ftx, fty, ftz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t) = tangential_advance(
         fx, fy, fz, ux, uy, uz, radicand, a_t, hf[row, T_STAR], hf[row, T_2STAR], hi[row, BRANCH],
         hi[row, PEELED] != 0, vtx * dt, vty * dt, vtz * dt, p, hf[row, P_PREV], p_c,

@@ -1,4 +1,4 @@
-"""Contact damping, Eqs. 9-10 (SPEC 5). Forces in N, stiffness in N/m, mass in kg."""
+"""Contact damping, Eqs. 9-10 (docs/model.md#damping). Forces in N, stiffness in N/m, mass in kg."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Layout of the per-contact history arrays (SPEC 4).
+"""Layout of the per-contact history arrays (docs/model.md#tangential-contact).
 
 Each contact (a pair i < j of the neighbour list, or a particle and the wall)
 carries one row of floats and one row of ints. The layout is shared by the
@@ -28,5 +28,5 @@ BONDED, PEELED, BRANCH, SLIDING, BREAKS = range(5)
 N_INT = 5
 INT_COLUMNS = ("bonded", "peeled", "branch", "sliding", "breaks")
 
-# Mindlin-Deresiewicz branches (SPEC 4 item 2)
+# Mindlin-Deresiewicz branches (docs/model.md#tangential-contact item 2)
 LOAD, UNLOAD, RELOAD = 0, 1, 2

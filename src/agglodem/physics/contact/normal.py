@@ -1,4 +1,4 @@
-"""Normal contact laws: JKR after Thornton & Yin, and Hertz (SPEC 3).
+"""Normal contact laws: JKR after Thornton & Yin, and Hertz (docs/model.md#normal-contact).
 
 Sign: overlap alpha > 0 in compression, < 0 while a bond is stretched;
 P > 0 pushes the spheres apart. Radii and overlaps in m, forces in N,
@@ -23,7 +23,7 @@ CRITICAL_OVERLAP_UNIT = 48.0 ** (-1.0 / 3.0)
 
 @njit(**JIT)
 def pull_off_force(surface_energy, reference_radius):
-    """P_c = 3 pi gamma R [N] (SPEC 3; R = R* by default)."""
+    """P_c = 3 pi gamma R [N] (docs/model.md#normal-contact; R = R* by default)."""
     return 3.0 * math.pi * surface_energy * reference_radius
 
 
@@ -41,14 +41,14 @@ def critical_overlap(pull_off, reduced_radius, effective_modulus):
 
 @njit(**JIT)
 def jkr_overlap(contact_radius, zero_load_radius, reduced_radius):
-    """alpha(a) = a^2/R* - (2/3) a0^(3/2) a^(1/2) / R* [m] (SPEC 3, exact)."""
+    """alpha(a) = a^2/R* - (2/3) a0^(3/2) a^(1/2) / R* [m] (docs/model.md#normal-contact, exact)."""
     a = contact_radius
     return (a * a - 2.0 / 3.0 * zero_load_radius**1.5 * math.sqrt(a)) / reduced_radius
 
 
 @njit(**JIT)
 def jkr_normal_force(contact_radius, zero_load_radius, reduced_radius, effective_modulus):
-    """P(a) = 4E*/(3R*) (a^3 - a0^(3/2) a^(3/2)) [N] (SPEC 3)."""
+    """P(a) = 4E*/(3R*) (a^3 - a0^(3/2) a^(3/2)) [N] (docs/model.md#normal-contact)."""
     a = contact_radius
     return 4.0 * effective_modulus / (3.0 * reduced_radius) * (a**3 - (zero_load_radius * a) ** 1.5)
 
@@ -57,7 +57,7 @@ def jkr_normal_force(contact_radius, zero_load_radius, reduced_radius, effective
 def jkr_root(scaled_overlap):
     """Largest real root t of t^4 - (2/3) t - A = 0, clamped to t >= 6^(-1/3).
 
-    A = alpha R*/a0^2 and t = sqrt(a/a0) (SPEC 3). Ferrari: with m the real root
+    A = alpha R*/a0^2 and t = sqrt(a/a0) (docs/model.md#normal-contact). Ferrari: with m the real root
     of the resolvent cubic m^3 + A m - 1/18 = 0 and s = sqrt(2m),
     t = (s + sqrt(4/(3s) - s^2)) / 2. The cubic is solved in its trigonometric
     (sinh / cosh) form, which has no cancellation for large A; one Newton step
@@ -117,7 +117,7 @@ def jkr_root_warm(scaled_overlap, guess):
 
 @njit(**JIT)
 def jkr_contact_radius(overlap, zero_load_radius, reduced_radius):
-    """JKR contact radius a(alpha) [m] on the branch a >= 6^(-2/3) a0 (SPEC 3)."""
+    """JKR contact radius a(alpha) [m] on the branch a >= 6^(-2/3) a0 (docs/model.md#normal-contact)."""
     a0 = zero_load_radius
     t = jkr_root(overlap * reduced_radius / (a0 * a0))
     return a0 * t * t
@@ -125,7 +125,7 @@ def jkr_contact_radius(overlap, zero_load_radius, reduced_radius):
 
 @njit(**INLINE)
 def jkr_force_from_root(t, pull_off):
-    """P = 4 P_c (t^6 - t^3) [N] with t = sqrt(a/a0) (SPEC 3)."""
+    """P = 4 P_c (t^6 - t^3) [N] with t = sqrt(a/a0) (docs/model.md#normal-contact)."""
     t3 = t * t * t
     return 4.0 * pull_off * (t3 * t3 - t3)
 
@@ -153,7 +153,7 @@ def hertz_contact_radius(overlap, reduced_radius):
 
 @njit(**JIT)
 def hertz_normal_force(overlap, reduced_radius, effective_modulus):
-    """P = (4/3) E* sqrt(R*) alpha^(3/2) [N] for alpha > 0, else 0 (SPEC 3)."""
+    """P = (4/3) E* sqrt(R*) alpha^(3/2) [N] for alpha > 0, else 0 (docs/model.md#normal-contact)."""
     if overlap <= 0.0:
         return 0.0
     return 4.0 / 3.0 * effective_modulus * math.sqrt(reduced_radius) * overlap**1.5

@@ -1,4 +1,4 @@
-"""Tangential contact: Savkoor-Briggs peeling, then Mindlin-Deresiewicz (SPEC 4).
+"""Tangential contact: Savkoor-Briggs peeling, then Mindlin-Deresiewicz (docs/model.md#tangential-contact).
 
 Vectors are passed as three floats; forces in N, displacements in m, moduli in Pa.
 The tangential spring force F_t acts on particle i and opposes its slip
@@ -14,13 +14,13 @@ from ..._jit import INLINE
 from .history import LOAD, RELOAD, UNLOAD
 from ..cube_root import cube_root
 
-#: Eq. 8 holds for P >= -0.3 P_c, Eq. 7 below (paper; SPEC 4 item 3).
+#: Eq. 8 holds for P >= -0.3 P_c, Eq. 7 below (paper; docs/model.md#tangential-contact item 3).
 SLIDING_CRITERION_SWITCH = -0.3
 
 
 @njit(**INLINE)
 def rotate_onto_plane(vx, vy, vz, nx, ny, nz):
-    """Project v onto the plane normal to the unit vector n, keeping |v| (SPEC 4).
+    """Project v onto the plane normal to the unit vector n, keeping |v| (docs/model.md#tangential-contact).
 
     Selects, not branches (see `tangential_prepare`): v itself where it is already
     in the plane (v . n = 0, also v = 0), zero where v is along n.
@@ -64,7 +64,7 @@ def radius_from_load(load, reduced_radius, effective_modulus):
 
 @njit(**INLINE)
 def peeling_contact_radius(normal_force, pull_off, radicand, reduced_radius, effective_modulus, outer_branch):
-    """Contact radius during peeling, Eq. 5 [m]. With F_t = 0 it is the JKR radius of SPEC 3."""
+    """Contact radius during peeling, Eq. 5 [m]. With F_t = 0 it is the JKR radius of docs/model.md#normal-contact."""
     return radius_from_load(peeling_load(normal_force, pull_off, radicand, outer_branch), reduced_radius,
                             effective_modulus)
 
@@ -99,7 +99,7 @@ def sliding_limit_eq8(normal_force, pull_off, friction):
 
 @njit(**INLINE)
 def sliding_limit(normal_force, pull_off, friction, continuous):
-    """Sliding limit T_s [N] (SPEC 4 item 3).
+    """Sliding limit T_s [N] (docs/model.md#tangential-contact item 3).
 
     Non-adhesive contact (P_c = 0): mu P. Adhesive: Eq. 8, mu (P + 2P_c), for
     P >= -0.3 P_c and Eq. 7 below; with `continuous`, min(Eq. 7, Eq. 8).
@@ -121,7 +121,7 @@ def cap_at_sliding_limit(fx, fy, fz, limit):
 
 @njit(**INLINE)
 def mindlin_theta(branch, tau, t_star, t_2star, mu_dp, mu_pe):
-    """theta = cbrt(clip(theta^3, 0, 1)) of the current branch (SPEC 4 item 2); 0 where mu P_e <= 0.
+    """theta = cbrt(clip(theta^3, 0, 1)) of the current branch (docs/model.md#tangential-contact item 2); 0 where mu P_e <= 0.
 
     One division whatever the branch (numerator and denominator selected), no branch.
     """
@@ -225,7 +225,7 @@ def tangential_advance(
 @njit(**INLINE)
 def mindlin_increment(fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, dx, dy, dz, normal_force,
                       previous_normal_force, pull_off, a, effective_shear_modulus, friction):
-    """One Mindlin-Deresiewicz step after peeling (SPEC 4 item 2), before the sliding limit.
+    """One Mindlin-Deresiewicz step after peeling (docs/model.md#tangential-contact item 2), before the sliding limit.
 
     A new loading (LOAD) takes u along F_t, or against the slip where F_t = 0;
     a slip against u reverses the branch (T* or T** = tau); Delta P shifts T*
@@ -289,7 +289,7 @@ def tangential_update(
     reduced_radius, effective_modulus, effective_shear_modulus, friction,
     outer_branch, slide_during_peeling, continuous_limit,
 ):
-    """One step of the tangential state machine of SPEC 4.
+    """One step of the tangential state machine of docs/model.md#tangential-contact.
 
     Inputs: spring force F_t (fx, fy, fz) [N] and unit tangent u of the last step,
     reversal values T*, T** [N], branch, peeled flag; the slip of i over the step
@@ -298,7 +298,7 @@ def tangential_update(
     P_c [N]; R* [m]; E*, G* [Pa]; mu; `outer_branch` (alpha >= -0.48075 alpha_F).
 
     Returns (fx, fy, fz, ux, uy, uz, t_star, t_2star, branch, peeled, sliding, k_t)
-    with k_t = 8 G* a theta [N/m], the spring stiffness used for damping (SPEC 5).
+    with k_t = 8 G* a theta [N/m], the spring stiffness used for damping (docs/model.md#damping).
     """
     fx, fy, fz, ux, uy, uz, radicand, a = tangential_prepare(
         fx, fy, fz, ux, uy, uz, peeled, nx, ny, nz, normal_force, pull_off,
