@@ -207,3 +207,25 @@ def test_a_run_made_with_the_table2_step_is_not_resumed_adaptive(both, tmp_path)
     with pytest.raises(InputError, match="time_step"):
         agglodem.impact(agglomerate_path(0.02), 1.0, rotation_seed=1, end_time=80e-6, time_step="adaptive",
                         output=folder, resume=True)
+
+
+def test_an_adaptive_run_dumps_every_interval_of_simulated_time(tmp_path):
+    result = agglodem.impact(agglomerate_path(0.02), 1.0, rotation_seed=1, end_time=12e-6, time_step="adaptive",
+                             dump_interval=1e-6, dump_format="lammps", snapshot_times=(), output=tmp_path / "run",
+                             threads=1)
+    import pickle
+
+    from agglodem.io.checkpoint import load_checkpoint
+
+    # the frames written are in the run's log, kept in its end state
+    arrays, _, _ = load_checkpoint(tmp_path / "run" / "end_state.h5")
+    frames = pickle.loads(arrays["run_state"].tobytes()).frames.frames
+    times = np.array([f.time_s for f in frames])
+    dt_max = result.summary["dt_max_s"]
+    assert result.summary["dt_max_s"] > result.summary["dt_min_s"]  # the step did change
+    # a frame at release, then at the step nearest each microsecond, then the end: unique, in order
+    assert np.all(np.diff(times) > 0)
+    interval_frames = times[1:-1]
+    assert np.allclose(interval_frames, np.round(interval_frames / 1e-6) * 1e-6, rtol=0, atol=0.5 * dt_max)
+    assert len(interval_frames) == 11
+    assert len(list((tmp_path / "run" / "snapshots").glob("particles_*.lammpstrj"))) == len(frames)
