@@ -134,6 +134,11 @@ class AdaptiveStep:
         rule = min(limits, key=limits.get)
         return limits[rule], rule
 
+    def ensure_interval(self, sim, record: StepRecord) -> StepRecord:
+        """The record of the interval `sim` is in: `record` itself while it lasts, at its end (a
+        sample) the next interval's (`start_interval`)."""
+        return self.start_interval(sim, record) if record.interval_end_step <= sim.step else record
+
     def start_interval(self, sim, record: StepRecord) -> StepRecord:
         """At a sample: choose the step of the interval that starts now, set it on `sim` (only if it
         changes, so a run whose floor always wins steps exactly as the fixed Table 2 run), and return
@@ -161,8 +166,7 @@ def run_adaptive(sim, stepper: AdaptiveStep, duration, *, record: StepRecord | N
     record = stepper.first_record() if record is None else record
     end = sim.time + float(duration)
     while sim.time < end:
-        if record.interval_end_step <= sim.step:
-            record = stepper.start_interval(sim, record)
+        record = stepper.ensure_interval(sim, record)
         todo = record.interval_end_step - sim.step
         sim.run_steps(todo if chunk is None else min(chunk, todo))
         if until is not None and until(sim):

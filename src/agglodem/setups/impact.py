@@ -614,10 +614,8 @@ class ImpactRun:
         sim = self.sim
         if not self.adaptive:
             return (sim.step // self.sample_steps + 1) * self.sample_steps
-        record = self.state.step_record
-        if record.interval_end_step <= sim.step:
-            record = self.state.step_record = self.stepper.start_interval(sim, record)
-        return record.interval_end_step
+        self.state.step_record = self.stepper.ensure_interval(sim, self.state.step_record)
+        return self.state.step_record.interval_end_step
 
     def _step_of(self, time):
         """The step nearest `time` [s] from release: fixed dt, or the current adaptive dt counted from the

@@ -114,9 +114,11 @@ def _hertz_energy(sim, material):
     b = sim.bonds()
     r_red = sim.radii[b["i"]] * sim.radii[b["j"]] / (sim.radii[b["i"]] + sim.radii[b["j"]])
     pair = np.sum(8.0 / 15.0 * e_pair * np.sqrt(r_red) * np.clip(b["overlap"], 0.0, None) ** 2.5)
-    wall_overlap = np.clip(sim.radii - sim.positions[:, 2], 0.0, None)
-    wall = np.sum(8.0 / 15.0 * e_wall * np.sqrt(sim.radii) * wall_overlap ** 2.5)
-    return trans + rot + float(pair) + float(wall)
+    wall = 0.0
+    for plane in sim.walls:
+        wall_overlap = np.clip(sim.radii - plane.signed_distance(sim.positions), 0.0, None)
+        wall += float(np.sum(8.0 / 15.0 * e_wall * np.sqrt(sim.radii) * wall_overlap ** 2.5))
+    return trans + rot + float(pair) + wall
 
 
 def case_adaptive_energy(quick=False):
