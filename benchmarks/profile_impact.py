@@ -65,14 +65,14 @@ def kernel_seconds(sim, repeats):
     active = sim.active.copy()
     exit_step, exit_velocity = sim.exit_step.copy(), sim.exit_velocity.copy()
     wf = np.zeros_like(x)
-    params, consts = sim._pair_params(), sim._constants()
+    table, consts = sim._contact_table(), sim._constants()  # the pair types' parameters
     # dt = 0 keeps the kicks from moving the copied state far from the run's state
     calls = {
         "integration (first kick, drift, domain exits)": lambda n: _repeat_kick_drift(
             n, x, v, w, a, aa, active, ref, 0.0, 0.5 * sim.skin, sim._domain(), exit_step, exit_velocity),
         "contact forces (pairs and wall)": lambda n: _repeat_contact_forces(
             n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, terms,
-            sim._wall_table, whf, whi, wall_terms, sim.dt, params, sim._flags, consts),
+            sim._wall_table, whf, whi, wall_terms, sim.dt, table, sim._flags, consts),
         "integration (gather, second kick)": lambda n: _repeat_gather_kick(
             n, x, v, w, a, aa, sim.masses, sim.inertias, sim.active, sim._csr_start, sim._csr_entries, terms,
             wall_terms, wf, 0.0, sim._body()),

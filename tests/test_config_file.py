@@ -200,8 +200,9 @@ def test_a_build_records_its_settings_and_a_rebuild_from_them_is_bit_identical(t
 
 @pytest.mark.parametrize("text, message", [
     ("[agglomerate]\nn_primaries = 30\n",
-     r"unknown key n_primaries in \[agglomerate\]; known keys: diameter_m, n_particles, seed, size_distribution, size_file, size_spread, "
-         r"surface_energies_j_m2"),
+     r"unknown key n_primaries in \[agglomerate\]; known keys: cross_friction, cross_restitution, "
+     r"cross_surface_energy_j_m2, diameter_m, mix_arrangement, mix_density_kg_m3, mix_fraction, .*n_particles, seed, "
+     r"size_distribution, size_file, size_spread, surface_energies_j_m2"),
     ("[run]\nvelocity_m_s = 1.0\n",
      r"unknown table \[run\]; a build config has \[material\], \[model\], \[agglomerate\], "
      r"\[agglomerate.preparation\]"),
@@ -254,8 +255,11 @@ def test_config_defaults_for_a_command_is_a_config_file_it_reads(tmp_path, comma
     path.write_text(text)
     values = getattr(config_file, reader)(path)
     if command == "build":
-        # surface energies: required; size_file: omitted (no file) by default, and TOML has no null
-        assert {s.name for s in BUILD_SETTINGS} - set(values["preparation"]) == {"surface_energies", "size_file"}
+        # surface energies: required; size_file and the second material's mix_* values: omitted by default
+        # (no file; the first material's), and TOML has no null
+        omitted = {s.name for s in BUILD_SETTINGS} - set(values["preparation"])
+        assert {"surface_energies", "size_file", "mix_density", "cross_surface_energy"} <= omitted
+        assert omitted == {s.name for s in BUILD_SETTINGS if s.default is None}
         assert values["preparation"]["n_particles"] == 5000 and values["preparation"]["seed"] == 0
         assert "# surface_energies_j_m2 =" in text
         assert tomllib.loads(text)["agglomerate"]["preparation"]["ramp_updates"] == 200

@@ -9,6 +9,7 @@ Public API (SI units throughout):
                                   - an impact on the wall, normal or oblique, measured and classified
                                     (docs/model.md#impact-runs to #regimes, docs/oblique.md)
   collide, CollisionSettings      - two agglomerates colliding, no wall (docs/collisions.md)
+  Mixture, CrossPair              - two-material agglomerates (docs/mixtures.md)
 """
 
 __version__ = "0.1.0"
@@ -20,6 +21,7 @@ configure_openmp()  # before numba starts its OpenMP threads: a shared machine (
 from .physics.contact.model import ContactModel, ContactOptions
 from .physics.walls import PlaneWall
 from .physics.materials import Material
+from .physics.species import CrossPair
 from .simulation import DomainBox, Simulation
 
 _LAZY = {
@@ -32,6 +34,7 @@ _LAZY = {
     "load_result": ".setups.impact",
     "collide": ".setups.collision",
     "CollisionSettings": ".setups.collision",
+    "Mixture": ".setups.mixture",
 }
 
 
@@ -44,4 +47,4 @@ def __getattr__(name):
     raise AttributeError(f"module 'agglodem' has no attribute {name!r}")
 
 
-__all__ = ["Material", "ContactOptions", "Simulation", "DomainBox", *_LAZY]
+__all__ = ["Material", "ContactOptions", "CrossPair", "Simulation", "DomainBox", *_LAZY]

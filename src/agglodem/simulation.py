@@ -18,7 +18,9 @@ from .neighbours.verlet import particle_pair_index
 from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, evaluate_forces,
                                 max_normal_stiffness, rebuild, uniform_constants)
 from .physics.contact.model import as_model
-from .physics.materials import Material, pair_parameters, particle_mass, rayleigh_time
+from .physics.materials import particle_mass, rayleigh_time
+from .physics.species import (CrossPair, check_materials, check_species, contact_table, pair_parameters_of,
+                              pair_surface_energies)
 from .physics.walls import PlaneWall, wall_table
 from .physics.contact.history import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
 
@@ -129,7 +131,10 @@ def _num_threads(threads):
 class Simulation:
     """A DEM simulation of adhesive spheres and plane walls.
 
-    positions (N, 3) [m], radii (N,) [m], velocities (N, 3) [m/s], material : Material.
+    positions (N, 3) [m], radii (N,) [m], velocities (N, 3) [m/s], material : Material, or
+    one per species (a tuple; docs/mixtures.md) with species (N,): each particle's index
+    into it, and cross_pair: a `CrossPair` with the unlike pair's own gamma, mu, e (default:
+    the mixing rules).
     angular_velocities (N, 3) [rad/s] (default zero); wall: True for the plane z = 0 of
     the material's wall properties, False for none, or a `PlaneWall` or a list of them;
     gravity: g = (0, 0, -9.81) m/s^2; domain: a `DomainBox` or None (no box);
@@ -141,18 +146,22 @@ class Simulation:
     every pair with alpha >= 0 starts bonded (docs/model.md#normal-contact).
     """
 
-    def __init__(self, positions, radii, velocities, material, *, angular_velocities=None, wall=True,
-                 gravity=True, domain=None, dt=None, options=None, model=None, skin=None, contacts=None,
-                 threads=None):
-        if not isinstance(material, Material):
-            raise InputError("material must be an agglodem.Material")
+    def __init__(self, positions, radii, velocities, material, *, species=None, cross_pair=None,
+                 angular_velocities=None, wall=True, gravity=True, domain=None, dt=None, options=None, model=None,
+                 skin=None, contacts=None, threads=None):
+        materials = check_materials(material)
         radii = np.array(radii, dtype=np.float64, copy=True).reshape(-1)
         n = radii.shape[0]
         if n < 1:
             raise InputError("a simulation needs at least one particle")
         if not np.all(np.isfinite(radii)) or np.any(radii <= 0):
             raise InputError("radii must be positive and finite")
-        self.material = material
+        if cross_pair is not None and not isinstance(cross_pair, CrossPair):
+            raise InputError("cross_pair must be an agglodem CrossPair (or None: the mixing rules)")
+        self.materials = materials
+        self.material = materials[0]
+        self.species = check_species(species, n, len(materials))
+        self.cross_pair = CrossPair() if cross_pair is None else cross_pair
         self.model = as_model(model, options)
         self.options = self.model.options
         self.positions = _as_array("positions", positions, (n, 3))
@@ -160,7 +169,7 @@ class Simulation:
         self.angular_velocities = (np.zeros((n, 3)) if angular_velocities is None
                                    else _as_array("angular_velocities", angular_velocities, (n, 3)))
         self.radii = radii
-        self.masses = particle_mass(radii, material.density)
+        self.masses = particle_mass(radii, np.array([m.density for m in materials])[self.species])
         self.inertias = 0.4 * self.masses * radii**2
         self.walls = _walls(wall)
         self.wall = bool(self.walls)
@@ -172,7 +181,8 @@ class Simulation:
         self.threads = threads
         _num_threads(threads)
 
-        t_r = rayleigh_time(radii.min(), material.density, material.youngs_modulus, material.poisson_ratio)
+        t_r = min(rayleigh_time(radii[self.species == s].min(), m.density, m.youngs_modulus, m.poisson_ratio)
+                  for s, m in enumerate(materials) if np.any(self.species == s))
         self.rayleigh_time = t_r
         self.time = 0.0
         self.step = 0
@@ -186,13 +196,13 @@ class Simulation:
         self.wall_force_per_particle = np.zeros((n, 3))
         self.n_rebuilds = 0
         self._dropped_breaks = 0
-        self._surface_energy = 0.0
-        self.surface_energy = material.surface_energy
+        self._pair_surface_energies = np.zeros(0)
+        self.pair_surface_energies = pair_surface_energies(materials, self.cross_pair)
         self.centripetal_acceleration = 0.0
         self.centripetal_centre = np.zeros(3)
         self.drag_rate = 0.0
         self._flags = self.model.flags()
-        self._wall_table = wall_table(self.walls, material, self.model)
+        self._wall_table = wall_table(self.walls, materials, self.model)
 
         self.pair_i = np.zeros(0, dtype=np.int64)
         self.pair_j = np.zeros(0, dtype=np.int64)
@@ -222,18 +232,36 @@ class Simulation:
 
     @property
     def surface_energy(self) -> float:
-        """Particle-particle surface energy gamma [J/m^2] now in force."""
-        return self._surface_energy
+        """Particle-particle surface energy gamma [J/m^2] now in force (with several species: the
+        first species' own pairs; `pair_surface_energies` has every pair type's)."""
+        return float(self._pair_surface_energies[0])
 
     @surface_energy.setter
     def surface_energy(self, value):
-        value = float(value)
-        if not (math.isfinite(value) and value >= 0):
-            raise InputError(f"surface_energy must be >= 0 J/m^2, got {value!r}")
-        if value > 0 and not self.model.adhesive:
-            raise InputError(f"the normal law {self.model.normal!r} has no adhesion, so surface_energy must be 0 "
-                             f"(got {value!r} J/m^2): use the normal law 'jkr' for an adhesive contact")
-        self._surface_energy = value
+        if len(self.materials) > 1:
+            raise InputError("a simulation of several materials sets gamma per pair type: assign "
+                             "pair_surface_energies (one value per pair type, docs/mixtures.md)")
+        self.pair_surface_energies = [value]
+
+    @property
+    def pair_surface_energies(self) -> np.ndarray:
+        """gamma [J/m^2] now in force per pair type (species a <= b: type physics.species.pair_type(a, b))."""
+        return self._pair_surface_energies.copy()
+
+    @pair_surface_energies.setter
+    def pair_surface_energies(self, values):
+        values = np.array(values, dtype=np.float64).reshape(-1)
+        n_types = len(self.materials) * (len(self.materials) + 1) // 2
+        if values.shape != (n_types,):
+            raise InputError(f"pair_surface_energies needs {n_types} values (one per pair type), got {values.size}")
+        for value in values:
+            if not (math.isfinite(value) and value >= 0):
+                raise InputError(f"surface_energy must be >= 0 J/m^2, got {float(value)!r}")
+            if value > 0 and not self.model.adhesive:
+                raise InputError(f"the normal law {self.model.normal!r} has no adhesion, so surface_energy must be 0 "
+                                 f"(got {float(value)!r} J/m^2): use the normal law 'jkr' for an adhesive contact")
+        self._pair_surface_energies = values
+        self._table = contact_table(self.species, self.materials, values, self.cross_pair, self.model)
 
     def _body(self):
         g = -GRAVITY_M_S2 if self.gravity else 0.0
@@ -247,11 +275,16 @@ class Simulation:
         (lx, ly, lz), (hx, hy, hz) = self.domain.lo, self.domain.hi
         return Domain(True, float(lx), float(ly), float(lz), float(hx), float(hy), float(hz))
 
+    def _contact_table(self):
+        """The pair types' parameters, as the kernels read them (`physics.species.ContactTable`)."""
+        return self._table
+
     def _pair_params(self):
-        return pair_parameters(self.material, self._surface_energy, self.model)
+        """The first pair type's `ContactParameters` (the only one with one material)."""
+        return pair_parameters_of(self._table, 0)
 
     def _constants(self):
-        return uniform_constants(self.radii, self.masses, self._pair_params(), self._flags)
+        return uniform_constants(self.radii, self.masses, self._table, self._flags)
 
     # -- neighbour list and stage start -------------------------------------
     def _rebuild(self):
@@ -267,7 +300,7 @@ class Simulation:
             self.positions, self.velocities, self.angular_velocities, self.acc, self.ang_acc, self.radii,
             self.masses, self.inertias, self.active, self.pair_i, self.pair_j, self.pair_hf, self.pair_hi,
             self._csr_start, self._csr_entries, self._wall_table, self.wall_hf, self.wall_hi,
-            self.wall_force_per_particle, self._pair_params(), self._flags, self._body(), self._constants())
+            self.wall_force_per_particle, self._table, self._flags, self._body(), self._constants())
         if bad:
             self._raise_non_finite()
         self._check_resolution()
@@ -288,7 +321,7 @@ class Simulation:
     def _max_contact_stiffness(self):
         """Largest normal stiffness k_n = dP/dalpha [N/m] among bonded pairs, from the model's normal law."""
         return float(max_normal_stiffness(self.positions, self.radii, self.masses, self.pair_i, self.pair_j,
-                                          self.pair_hi, self._pair_params(), self._flags))
+                                          self.pair_hi, self._table, self._flags))
 
     # -- running ------------------------------------------------------------
     def run(self, duration, *, progress=False, callback=None, callback_interval=None):
@@ -338,7 +371,7 @@ class Simulation:
             self.ang_acc, self.radii, self.masses, self.inertias, self.active, self._ref_positions, self.skin,
             self.pair_i, self.pair_j, self.pair_hf, self.pair_hi, self._csr_start, self._csr_entries,
             self._wall_table, self.wall_hf, self.wall_hi, self.wall_force_per_particle, self.exit_step,
-            self.exit_velocity, self._pair_params(), self._flags, self._body(), self._domain(), self._constants())
+            self.exit_velocity, self._table, self._flags, self._body(), self._domain(), self._constants())
         self.step += steps_done
         origin_step, origin_time = self._time_origin
         self.time = origin_time + (self.step - origin_step) * self.dt
@@ -391,14 +424,17 @@ class Simulation:
     _STATE_ARRAYS = ("positions", "velocities", "angular_velocities", "acc", "ang_acc", "active", "exit_step",
                      "exit_velocity", "wall_force_per_particle", "pair_i", "pair_j", "pair_hf", "pair_hi",
                      "wall_hf", "wall_hi", "_ref_positions")
-    _STATE_SCALARS = ("time", "step", "n_rebuilds", "_dropped_breaks", "_surface_energy",
-                      "centripetal_acceleration", "drag_rate", "_dt")
+    _STATE_SCALARS = ("time", "step", "n_rebuilds", "_dropped_breaks", "centripetal_acceleration", "drag_rate",
+                      "_dt")
 
     def checkpoint_state(self):
         """(arrays, scalars): everything needed to continue bit for bit (see `restore_state`)."""
         arrays = {name.lstrip("_"): np.array(getattr(self, name), copy=True) for name in self._STATE_ARRAYS}
         arrays["centripetal_centre"] = self.centripetal_centre.copy()
         scalars = {name.lstrip("_"): getattr(self, name) for name in self._STATE_SCALARS}
+        scalars["surface_energy"] = self.surface_energy
+        if len(self.materials) > 1:
+            arrays["pair_surface_energies"] = self.pair_surface_energies
         scalars["time"] = float(self.time)
         scalars["time_origin_step"], scalars["time_origin_time"] = self._time_origin
         return arrays, scalars
@@ -413,6 +449,8 @@ class Simulation:
         self.centripetal_centre = np.array(arrays["centripetal_centre"], dtype=np.float64)
         for name in self._STATE_SCALARS:
             setattr(self, name, type(getattr(self, name))(scalars[name.lstrip("_")]))
+        self.pair_surface_energies = (arrays["pair_surface_energies"] if "pair_surface_energies" in arrays
+                                      else [scalars["surface_energy"]])
         self.step = int(scalars["step"])
         self._time_origin = (int(scalars["time_origin_step"]), float(scalars["time_origin_time"]))
         self._csr_start, self._csr_entries = particle_pair_index(n, self.pair_i, self.pair_j)

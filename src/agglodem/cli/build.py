@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import AgglodemError, InputError
-from ..settings.build import N_PARTICLES, SEED, SIZE_SETTINGS, SURFACE_ENERGIES
+from ..settings.build import MIX_SETTINGS, N_PARTICLES, SEED, SIZE_SETTINGS, SURFACE_ENERGIES, mixture_of
 from ..settings.config_file import build_record_path
 from ._common import warnings_as_lines
 from ._settings import given, setting_options
@@ -61,6 +61,7 @@ def _line(label, m, wall):
                    "The X.build.toml written beside an agglomerate file X.h5 prepares it again.")
 @setting_options("material", "wall", "model", "preparation")
 @setting_options(settings=SIZE_SETTINGS)
+@setting_options(settings=MIX_SETTINGS)
 @click.option("--threads", type=int, default=None, help="numba threads (default: all cores).")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bars.")
 def command(surface_energy, more_surface_energies, output, overwrite, config_file, threads, progress, **kwargs):
@@ -99,7 +100,8 @@ def _values(surface_energy, more_surface_energies, config_file, kwargs):
     from ..settings.config_file import merge_given, read_build_config
 
     flags = {"material": given(kwargs, "material"), "wall": given(kwargs, "wall"), "model": given(kwargs, "model"),
-             "preparation": given(kwargs, "preparation", settings=(N_PARTICLES, SEED, *SIZE_SETTINGS))}
+             "preparation": given(kwargs, "preparation", settings=(N_PARTICLES, SEED, *SIZE_SETTINGS,
+                                                                  *MIX_SETTINGS))}
     gammas = [*surface_energy, *more_surface_energies]
     if gammas:
         flags["preparation"][SURFACE_ENERGIES.name] = gammas  # checked by check_surface_energies
@@ -138,12 +140,14 @@ def _build(surface_energy, more_surface_energies, output, overwrite, config_file
         seed = preparation.pop(SEED.name, SEED.default)
         diameter = preparation.pop("diameter", setting("diameter").default)
         sizes = {s.name: preparation.pop(s.name) for s in SIZE_SETTINGS if s.name in preparation}
+        first = material(materials)
+        mixture = mixture_of(preparation, first)  # docs/mixtures.md; None: one material
         settings = PreparationSettings(**preparation)
         _, gammas = check_surface_energies(gammas)
         from ..simulation import say_if_compiling
         say_if_compiling()  # the first Simulation compiles the engine
         family = iter_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, settings=settings, **sizes,
-                             material=material(materials), model=contact_model(models) if models else None,
+                             material=first, mixture=mixture, model=contact_model(models) if models else None,
                              progress=progress, threads=threads)  # checks its input; builds when iterated
         paths = _targets(output, gammas, overwrite)
         for k, (agglomerate, path) in enumerate(zip(family, paths)):

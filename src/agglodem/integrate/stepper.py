@@ -28,6 +28,7 @@ from ..physics.contact.compose import (BLOCK, CALLER_A, CALLER_B, FORCE_X, FORCE
                                        lever_arm, normal_state, stage_contact, velocity_arm, wall_lever_arm)
 from ..physics.contact.normal import jkr_root
 from ..physics.materials import ContactParameters
+from ..physics.species import ContactTable, pair_parameters_of, pair_type
 from ..physics.walls import WallTable, wall_parameters_of
 from ..physics.contact.history import BONDED
 
@@ -69,11 +70,14 @@ class UniformConstants(NamedTuple):
     max_tension_overlap: float
 
 
-def uniform_constants(radii, masses, pair_params, flags):
-    """`UniformConstants` for these spheres (uniform only if all radii and masses are equal)."""
-    uniform = radii.size > 0 and bool(np.all(radii == radii[0]) and np.all(masses == masses[0]))
+def uniform_constants(radii, masses, table, flags):
+    """`UniformConstants` for these spheres of a `ContactTable` (uniform only if all radii and masses
+    are equal and there is one species)."""
+    uniform = (radii.size > 0 and table.pair.shape[0] == 1
+               and bool(np.all(radii == radii[0]) and np.all(masses == masses[0])))
     if not uniform:
         return UniformConstants(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    pair_params = pair_parameters_of(table, 0)
     r, m = float(radii[0]), float(masses[0])
     r_red, m_red = r * r / (r + r), m * m / (m + m)
     pc = contact_constants(pair_params.surface_energy, r, r, r_red, pair_params.effective_modulus, flags)
@@ -204,13 +208,15 @@ def contact_velocity(i, j, nx, ny, nz, li, lj, velocities, omegas):
 
 
 @njit(**JIT)
-def max_normal_stiffness(positions, radii, masses, pair_i, pair_j, hi, params, flags):
-    """Largest k_n = dP/dalpha [N/m] of the bonded pairs, by the model's normal law (a set-up check)."""
+def max_normal_stiffness(positions, radii, masses, pair_i, pair_j, hi, table, flags):
+    """Largest k_n = dP/dalpha [N/m] of the bonded pairs, by the model's normal law (a set-up check);
+    table: the `ContactTable`."""
     k_max = 0.0
     for p in range(pair_i.shape[0]):
         if hi[p, BONDED] == 0:
             continue
         i, j = pair_i[p], pair_j[p]
+        params = pair_parameters_of(table, pair_type(table.species[i], table.species[j], table.n_species))
         dx, dy, dz, dist, overlap = pair_separation(i, j, positions, radii)
         r_red = radii[i] * radii[j] / (radii[i] + radii[j])
         p_c, a0, brk, mxt = contact_constants(params.surface_energy, radii[i], radii[j], r_red,
@@ -229,18 +235,25 @@ def _no_force(p, terms):
 
 @njit(**INLINE)
 def _stage_pairs(b, stage, rows, positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
-                 terms, params, flags, consts):
-    """Stage the pairs in contact of block b (pairs b BLOCK .. (b + 1) BLOCK - 1): (m staged, all adhesive).
+                 terms, params, flags, consts, table, t):
+    """Stage the pairs of type t in contact of block b (pairs b BLOCK .. (b + 1) BLOCK - 1): (m staged,
+    all adhesive).
 
     Geometry, bond bookkeeping and history of each pair in contact go to `stage`
-    (physics/contact/compose.py); pairs out of contact get zero terms here.
+    (physics/contact/compose.py); pairs out of contact get zero terms here. With more
+    than one species, each block is taken once per pair type (`table`, a `ContactTable`)
+    and stages only its pairs of type t, so every pair is evaluated (and its row
+    written) once, with its type's parameters `params`.
     """
     n_pairs = pair_i.shape[0]
+    mixed = table.n_species > 1
     m = 0
     adhesive = True  # every contact of the block: the vectorised JKR pass
     for p in range(b * BLOCK, min((b + 1) * BLOCK, n_pairs)):
         i = pair_i[p]
         j = pair_j[p]
+        if mixed and pair_type(table.species[i], table.species[j], table.n_species) != t:
+            continue  # another pair type's pass
         if not (active[i] and active[j]):
             # A particle that left the domain exerts no force; its bonds are frozen, not
             # broken (only physics breaks a bond), so a body leaving whole stays one fragment.
@@ -294,25 +307,31 @@ def _pair_terms(stage, rows, m, terms):
 
 @njit(**INLINE)
 def _stage_wall(b, stage, rows, positions, velocities, omegas, radii, masses, active, walls, wall_hf, wall_hi,
-                wall_terms, params, flags):
-    """Stage the contacts of wall block b (wall w = b // n_blocks, a block of particles): (m staged, all adhesive).
+                wall_terms, params, flags, table):
+    """Stage the contacts of wall block b (wall w and species s of row ws = b // n_blocks = w n_species + s,
+    a block of particles): (m staged, all adhesive).
 
     A wall is a plane: a point p_w on it, its unit normal n_w (into the free
-    half-space) and its contact parameters `params` (`walls`, a `WallTable`). A
-    particle touches it where alpha = R_i - (x_i - p_w) . n_w >= 0, or while bonded
-    to it; the contact normal from the particle to the wall is -n_w, R* = R_i,
-    m* = m_i. Contact (wall w, particle i) owns row w n + i of `wall_terms` and of
-    the wall history.
+    half-space) and its contact parameters with species s, `params` (`walls`, a
+    `WallTable`). A particle touches it where alpha = R_i - (x_i - p_w) . n_w >= 0,
+    or while bonded to it; the contact normal from the particle to the wall is -n_w,
+    R* = R_i, m* = m_i. Contact (wall w, particle i) owns row w n + i of `wall_terms`
+    and of the wall history; only the pass of the particle's species writes it.
     """
     n = positions.shape[0]
     n_blocks = (n + BLOCK - 1) // BLOCK
-    w = b // n_blocks
+    ws = b // n_blocks
+    w = ws // table.n_species
+    s = ws - w * table.n_species
+    mixed = table.n_species > 1
     px, py, pz = walls.point[w, 0], walls.point[w, 1], walls.point[w, 2]
     nx, ny, nz = -walls.normal[w, 0], -walls.normal[w, 1], -walls.normal[w, 2]
     m = 0
     adhesive = True
-    start = (b - w * n_blocks) * BLOCK
+    start = (b - ws * n_blocks) * BLOCK
     for i in range(start, min(start + BLOCK, n)):
+        if mixed and table.species[i] != s:
+            continue
         row = w * n + i
         wall_terms[row, WALL_TOUCHED] = 0.0
         if not active[i]:
@@ -363,7 +382,7 @@ def _wall_terms(stage, rows, m, wall_terms):
 
 @njit(**PJIT)
 def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
-                   walls, wall_hf, wall_hi, wall_terms, dt, params, flags, consts):
+                   walls, wall_hf, wall_hi, wall_terms, dt, table, flags, consts):
     """Every contact writes its terms: each listed pair its row of `terms` (force on i, torques on
     i and j [N, N m]), each (wall w, particle i) its row w n + i of `wall_terms` (docs/model.md#conventions, #normal-contact-5).
 
@@ -373,26 +392,32 @@ def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i,
     compiled once for both kinds), and its forces become terms. Updates the history
     rows. Every block writes only its own rows, so the split between threads changes
     no bit; one parallel region for pairs and walls is one fork-join a step fewer than
-    two (docs/performance.md, round 10).
+    two (docs/performance.md, round 10). `table` (a `ContactTable`) gives each pair type's
+    parameters; with several species the pair blocks run once per pair type and the wall
+    blocks once per species (docs/mixtures.md), each pass with its own parameters.
     """
+    n_types = table.pair.shape[0]
     n_pair = (pair_i.shape[0] + BLOCK - 1) // BLOCK
-    n_wall = walls.point.shape[0] * ((positions.shape[0] + BLOCK - 1) // BLOCK)
     n_blocks = (positions.shape[0] + BLOCK - 1) // BLOCK
-    for b in prange(n_pair + n_wall):
+    n_wall = walls.point.shape[0] * table.n_species * n_blocks
+    n_pair_all = n_types * n_pair
+    for b in prange(n_pair_all + n_wall):
         stage = np.empty((N_STAGE, BLOCK))
         rows = np.empty(BLOCK, dtype=np.int64)
-        if b < n_pair:
-            m, adhesive = _stage_pairs(b, stage, rows, positions, velocities, omegas, radii, masses, active,
-                                       pair_i, pair_j, hf, hi, terms, params, flags, consts)
-            block_params, block_hf, block_hi = params, hf, hi
+        if b < n_pair_all:
+            t = b // n_pair
+            block_params = pair_parameters_of(table, t)
+            m, adhesive = _stage_pairs(b - t * n_pair, stage, rows, positions, velocities, omegas, radii, masses,
+                                       active, pair_i, pair_j, hf, hi, terms, block_params, flags, consts, table, t)
+            block_hf, block_hi = hf, hi
         else:
-            block_params = wall_parameters_of(walls, (b - n_pair) // n_blocks)
-            m, adhesive = _stage_wall(b - n_pair, stage, rows, positions, velocities, omegas, radii, masses,
-                                      active, walls, wall_hf, wall_hi, wall_terms, block_params, flags)
+            block_params = wall_parameters_of(walls, (b - n_pair_all) // n_blocks)
+            m, adhesive = _stage_wall(b - n_pair_all, stage, rows, positions, velocities, omegas, radii, masses,
+                                      active, walls, wall_hf, wall_hi, wall_terms, block_params, flags, table)
             block_hf, block_hi = wall_hf, wall_hi
         # one call site: the composition is compiled once, for pairs and walls alike
         evaluate_block(stage, rows, m, adhesive, block_hf, block_hi, dt, block_params, flags)
-        if b < n_pair:
+        if b < n_pair_all:
             _pair_terms(stage, rows, m, terms)
         else:
             _wall_terms(stage, rows, m, wall_terms)
@@ -510,7 +535,7 @@ def _term_table(n_pairs):
 def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radii, masses, inertias,
             active, ref_positions, skin, pair_i, pair_j, hf, hi, csr_start, csr_entries,
             walls, wall_hf, wall_hi, wall_force, exit_step, exit_velocity,
-            pair_params, flags, body, domain, consts):
+            table, flags, body, domain, consts):
     """Run up to n_steps velocity-Verlet steps from step number `step`.
 
     The same code runs on any number of threads (prange pair and wall loops, then
@@ -537,7 +562,7 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
             if pair_i.shape[0] > terms.shape[0]:
                 terms = _term_table(pair_i.shape[0])
         contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
-                       walls, wall_hf, wall_hi, wall_terms, dt, pair_params, flags, consts)
+                       walls, wall_hf, wall_hi, wall_terms, dt, table, flags, consts)
         bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
                           csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, True)
         if bad > 0:
@@ -548,16 +573,18 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
 
 def pair_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi,
                 terms, dt, params, flags, consts):
-    """The pair contacts alone (`contact_forces` with no wall): for tests and benchmarks of the pair loop."""
+    """The pair contacts alone (`contact_forces` with no wall) of one material, `params` its
+    `ContactParameters`: for tests and benchmarks of the pair loop."""
     walls = WallTable(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, len(ContactParameters._fields))))
+    table = ContactTable(np.zeros(radii.shape[0], dtype=np.int64), 1, np.array([tuple(params)], dtype=np.float64))
     contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
                    walls, np.zeros((0, hf.shape[1])), np.zeros((0, hi.shape[1]), dtype=hi.dtype),
-                   np.zeros((0, N_WALL_TERMS)), dt, params, flags, consts)
+                   np.zeros((0, N_WALL_TERMS)), dt, table, flags, consts)
 
 
 def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, inertias, active,
                     pair_i, pair_j, hf, hi, csr_start, csr_entries, walls, wall_hf, wall_hi, wall_force,
-                    pair_params, flags, body, consts):
+                    table, flags, body, consts):
     """Accelerations at the start of a stage, with zero slip (dt = 0: no history increment).
 
     Bonds form where alpha >= 0; damping acts on the current velocities.
@@ -569,7 +596,7 @@ def evaluate_forces(positions, velocities, omegas, acc, ang_acc, radii, masses, 
     terms = np.zeros((n_pairs, N_PAIR_TERMS))
     wall_terms = np.zeros((walls.point.shape[0] * positions.shape[0], N_WALL_TERMS))
     contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
-                   walls, wall_hf, wall_hi, wall_terms, 0.0, pair_params, flags, consts)
+                   walls, wall_hf, wall_hi, wall_terms, 0.0, table, flags, consts)
     bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
                       csr_start, csr_entries, terms, wall_terms, wall_force, 0.0, body, False)
     return bad, terms[:, FORCE:FORCE + 3].copy()

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.materials import effective_modulus
+from ..physics.species import check_materials, species_wall_materials
 
 STEPS_PER_BOND_PERIOD = 14.0
 STEPS_PER_COLLISION = 20.0
@@ -92,8 +93,9 @@ class AdaptiveStep:
     """Chooses dt per sample interval for one simulation (see the module docstring).
 
     dt_floor [s]: the Table 2 step of the run's V; dt_cap [s]: the largest step (Table 2's at
-    V <= 0.02 m/s); sample_interval [s]; impact_speed: the run's V [m/s]; material: the particles' and the wall's properties; radii [m], masses [kg]
-    of the primaries; skin [m]: the Verlet skin.
+    V <= 0.02 m/s); sample_interval [s]; impact_speed: the run's V [m/s]; material: the particles'
+    and the wall's properties (a `Material`, or one per species); radii [m], masses [kg] of the
+    primaries; skin [m]: the Verlet skin.
     """
 
     def __init__(self, dt_floor, dt_cap, sample_interval, material, radii, masses, skin, impact_speed):
@@ -102,10 +104,12 @@ class AdaptiveStep:
         self.sample_interval = float(sample_interval)
         self.dt_cap = float(dt_cap)
         m, r = float(np.min(masses)), float(np.min(radii))
-        pair_modulus = effective_modulus(material.youngs_modulus, material.poisson_ratio,
-                                         material.youngs_modulus, material.poisson_ratio)
-        wall_modulus = effective_modulus(material.youngs_modulus, material.poisson_ratio,
-                                         material.wall_modulus, material.wall_poisson)
+        # with several materials, the stiffest pair and wall contacts (docs/mixtures.md)
+        materials = species_wall_materials(check_materials(material))
+        pair_modulus = max(effective_modulus(a.youngs_modulus, a.poisson_ratio, b.youngs_modulus, b.poisson_ratio)
+                           for a in materials for b in materials)
+        wall_modulus = max(effective_modulus(a.youngs_modulus, a.poisson_ratio, a.wall_modulus, a.wall_poisson)
+                           for a in materials)
         self._pair = (0.5 * m, 0.5 * r, pair_modulus)
         self._wall = (m, r, wall_modulus)
         self._bond_mass = 0.5 * m

@@ -85,7 +85,8 @@ class WallTable(NamedTuple):
     """The walls as the wall loop reads them: row w is wall w.
 
     point (n_walls, 3) [m]; normal (n_walls, 3), unit, into the free side;
-    params (n_walls, len(ContactParameters)): each wall's `ContactParameters`.
+    params (n_walls n_species, len(ContactParameters)): row w n_species + s the
+    `ContactParameters` of species s against wall w (one species: row w).
     """
 
     point: np.ndarray
@@ -93,21 +94,26 @@ class WallTable(NamedTuple):
     params: np.ndarray
 
 
-def wall_table(walls, material: Material, model=None) -> WallTable:
-    """`WallTable` of a sequence of `PlaneWall` (empty: no wall)."""
-    n = len(walls)
+def wall_table(walls, material, model=None) -> WallTable:
+    """`WallTable` of a sequence of `PlaneWall` (empty: no wall); `material` a `Material`, or one
+    per species (physics/species.py: the wall's E and nu are the first material's)."""
+    from .species import check_materials, species_wall_materials
+
+    materials = species_wall_materials(check_materials(material))
+    n, k = len(walls), len(materials)
     point = np.zeros((n, 3))
     normal = np.zeros((n, 3))
-    params = np.zeros((n, len(ContactParameters._fields)))
+    params = np.zeros((n * k, len(ContactParameters._fields)))
     for w, wall in enumerate(walls):
         point[w] = wall.point
         normal[w] = wall.normal
-        params[w] = wall.parameters(material, model)
+        for s, m in enumerate(materials):
+            params[w * k + s] = wall.parameters(m, model)
     return WallTable(point, normal, params)
 
 
 @njit(**INLINE)
 def wall_parameters_of(walls, w):
-    """The `ContactParameters` of wall w of a `WallTable`."""
+    """The `ContactParameters` of row w of a `WallTable` (wall w, or with species row w n_species + s)."""
     p = walls.params
     return ContactParameters(p[w, 0], p[w, 1], p[w, 2], p[w, 3], p[w, 4], p[w, 5])

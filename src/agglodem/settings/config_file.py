@@ -24,7 +24,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..errors import InputError
-from .build import BUILD_SETTINGS
+from .build import BUILD_SETTINGS, mixture_values
 from .definitions import by_group, by_owner, by_table
 from .resolve import model_values
 from .schema import UNIT_SUFFIXES
@@ -38,6 +38,8 @@ BUILD_TABLES = {"material": ("material", "wall"), "model": ("model",), "agglomer
 VELOCITY_KEY = "velocity_m_s"
 #: The build's surface energies: an axis in a study, an [agglomerate] key in a build config file.
 SURFACE_ENERGIES_KEY = "surface_energies_j_m2"
+#: The build's own settings by name.
+BUILD_BY_NAME = {s.name: s for s in BUILD_SETTINGS}
 #: Suffix of the settings file written beside an agglomerate file (X.h5 -> X.build.toml).
 BUILD_RECORD_SUFFIX = ".build.toml"
 
@@ -197,9 +199,12 @@ def build_config_tables(agglomerate) -> dict:
         sizes = {"size_distribution": agglomerate.sizes["distribution"], "size_spread": agglomerate.sizes["spread"],
                  **({"size_file": agglomerate.sizes["file"]} if agglomerate.sizes["file"] is not None else {})}
     prep = agglomerate.settings.to_dict()
+    # a second material (docs/mixtures.md): its mix_* and cross_* keys
+    mixed = {config_key(BUILD_BY_NAME[name]): _plain(value)
+             for name, value in mixture_values(getattr(agglomerate, "mixture", None)).items()}
     return {
         **_material_and_model_tables(agglomerate.material, agglomerate.model),
-        "agglomerate": {"n_particles": int(agglomerate.n_particles), "diameter_m": diameter, **sizes,
+        "agglomerate": {"n_particles": int(agglomerate.n_particles), "diameter_m": diameter, **sizes, **mixed,
                         "seed": int(agglomerate.seed), SURFACE_ENERGIES_KEY: [float(agglomerate.surface_energy)],
                         "preparation": {s.toml: _plain(prep[s.name]) for s in by_table("agglomerate.preparation")
                                         if prep.get(s.name) is not None}},

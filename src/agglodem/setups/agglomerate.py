@@ -31,7 +31,7 @@ import math
 import time as wallclock
 import warnings
 from collections.abc import Iterable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +49,7 @@ from ..simulation import Simulation
 from ..physics.contact.history import BONDED, BREAKS
 from ..settings.definitions import MAX_SURFACE_ENERGY, setting
 from ..settings.schema import validate
+from .mixture import Mixture, assign_species
 
 KIND = "agglomerate"
 #: Layout of the agglomerate file inside the agglodem HDF5 container; bump on any change.
@@ -174,10 +175,14 @@ def _sim_measures(sim):
 def bond_cycle_energy(surface_energy, radius, material: Material):
     """W = 0.935503 P_c alpha_F [J]: work to break one bond of two primaries of `radius`
     (docs/model.md#normal-contact)."""
-    params = pair_parameters(material, surface_energy)
+    return bond_energy(surface_energy, radius, pair_parameters(material, surface_energy).effective_modulus)
+
+
+def bond_energy(surface_energy, radius, effective_modulus):
+    """W = 0.935503 P_c alpha_F [J] of two primaries of `radius` [m] with E* [Pa] (docs/model.md#normal-contact)."""
     r_red = 0.5 * radius
     p_c = pull_off_force(surface_energy, r_red)
-    return BOND_ENERGY_FACTOR * p_c * critical_overlap(p_c, r_red, params.effective_modulus)
+    return BOND_ENERGY_FACTOR * p_c * critical_overlap(p_c, r_red, effective_modulus)
 
 
 def preparation_time_step(surface_energy, radius, material: Material, min_steps_per_period=25.0):
@@ -233,6 +238,21 @@ class Agglomerate:
     agglodem_version: str = __version__
     #: how the primary sizes were drawn (`PrimarySizes.to_dict()`; None: equal primaries, the paper's)
     sizes: dict | None = None
+    #: each primary's species (N,) and the second material (docs/mixtures.md); None: one material
+    species: np.ndarray | None = None
+    mixture: Mixture | None = None
+
+    @property
+    def materials(self) -> tuple:
+        """The species' materials, each with its gamma: (material,) or (species 0, species 1)."""
+        first = self.material.with_surface_energy(self.surface_energy)
+        return (first,) if self.mixture is None else self.mixture.materials(first)
+
+    @property
+    def masses(self) -> np.ndarray:
+        """Primary masses [kg], each of its species' density."""
+        densities = np.array([m.density for m in self.materials])
+        return particle_mass(self.radii, densities[0] if self.species is None else densities[self.species])
 
     @property
     def options(self) -> ContactOptions:
@@ -272,7 +292,7 @@ class Agglomerate:
     @property
     def kinetic_energy_per_particle(self) -> float:
         """Translational plus rotational kinetic energy per particle [J]."""
-        m = particle_mass(self.radii, self.material.density)
+        m = self.masses
         trans = 0.5 * float(np.dot(m, np.sum(self.velocities**2, axis=1)))
         rot = 0.5 * float(np.dot(0.4 * m * self.radii**2, np.sum(self.angular_velocities**2, axis=1)))
         return (trans + rot) / self.n_particles
@@ -301,8 +321,11 @@ class Agglomerate:
         kwargs.setdefault("gravity", False)
         if "options" not in kwargs:
             kwargs.setdefault("model", self.model)
+        if self.mixture is not None:
+            kwargs.setdefault("species", self.species)
+            kwargs.setdefault("cross_pair", self.mixture.cross)
         return Simulation(self.positions, self.radii, self.velocities,
-                          self.material.with_surface_energy(self.surface_energy),
+                          self.materials if self.mixture is not None else self.materials[0],
                           angular_velocities=self.angular_velocities,
                           contacts={k: np.array(v, copy=True) for k, v in self.contacts.items()}, **kwargs)
 
@@ -313,9 +336,10 @@ class Agglomerate:
         write_state(
             path, KIND,
             arrays={"positions": self.positions, "radii": self.radii, "velocities": self.velocities,
-                    "angular_velocities": self.angular_velocities},
+                    "angular_velocities": self.angular_velocities,
+                    **({"species": self.species} if self.mixture is not None else {})},
             groups={"contacts": {k: self.contacts[k] for k in _CONTACT_KEYS}},
-            units=dict(_CONTACT_UNITS),
+            units={**_CONTACT_UNITS, **({"species": "1"} if self.mixture is not None else {})},
             attrs={
                 "agglomerate_layout_version": np.int64(LAYOUT_VERSION),
                 "n_particles": np.int64(self.n_particles),
@@ -330,6 +354,7 @@ class Agglomerate:
                 "measures": self.measures(),
                 "prepared_with_agglodem_version": self.agglodem_version,
                 **({"primary_sizes": self.sizes} if self.sizes is not None else {}),
+                **({"mixture": self.mixture.to_dict()} if self.mixture is not None else {}),
             },
         )
         return path
@@ -341,10 +366,12 @@ class Agglomerate:
         return (all(_same_array(getattr(self, a), getattr(other, a)) for a in arrays)
                 and set(self.contacts) == set(other.contacts)
                 and all(_same_array(self.contacts[k], other.contacts[k]) for k in self.contacts)
+                and (self.species is None) == (other.species is None)
+                and (self.species is None or _same_array(self.species, other.species))
                 and (self.surface_energy, self.material, self.model, self.seed, self.settings, self.packing,
-                     self.log, self.agglodem_version, self.sizes)
+                     self.log, self.agglodem_version, self.sizes, self.mixture)
                 == (other.surface_energy, other.material, other.model, other.seed, other.settings,
-                    other.packing, other.log, other.agglodem_version, other.sizes))
+                    other.packing, other.log, other.agglodem_version, other.sizes, other.mixture))
 
     def __repr__(self):
         return (f"Agglomerate(N={self.n_particles}, gamma={self.surface_energy:g} J/m^2, "
@@ -381,6 +408,9 @@ def load_agglomerate(path) -> Agglomerate:
         model = (ContactModel.from_dict(attrs["contact_model"]) if "contact_model" in attrs
                  else as_model(options=ContactOptions.from_dict(attrs["contact_options"])))
         settings = PreparationSettings.from_dict(attrs["preparation_settings"])
+        mixture = Mixture.from_dict(attrs["mixture"]) if "mixture" in attrs else None
+        if (mixture is None) != ("species" not in arrays):
+            raise InputError("a two-material agglomerate needs both its species array and its mixture record")
     except InputError as exc:
         raise FileFormatError(f"{path}: {exc}") from exc
     return Agglomerate(
@@ -391,6 +421,7 @@ def load_agglomerate(path) -> Agglomerate:
         seed=int(attrs["seed"]), settings=settings, packing=attrs["packing"], log=attrs["preparation_log"],
         agglodem_version=str(attrs["prepared_with_agglodem_version"]),
         sizes=attrs.get("primary_sizes"),
+        species=None if mixture is None else np.asarray(arrays["species"], dtype=np.int64), mixture=mixture,
     )
 
 
@@ -509,6 +540,7 @@ class _Packing:
     radii: np.ndarray
     measures: dict
     log: list
+    species: np.ndarray | None = None
 
 
 @contextlib.contextmanager
@@ -581,12 +613,33 @@ def _packing_gamma(settings, model):
     return settings.packing_surface_energy if model.adhesive else 0.0
 
 
+def _species_materials(material, mixture):
+    """The species' materials of a build: (material,) or the mixture's two (gamma as they carry it)."""
+    return (material,) if mixture is None else mixture.materials(material)
+
+
+def _preparation_simulation(positions, radii, velocities, material, mixture, species, gamma, **kwargs):
+    """A preparation `Simulation` with every pair type at surface energy `gamma` [J/m^2]."""
+    if mixture is None:
+        return Simulation(positions, radii, velocities, material.with_surface_energy(gamma), **kwargs)
+    materials = tuple(m.with_surface_energy(gamma) for m in mixture.materials(material))
+    cross = replace(mixture.cross, surface_energy=gamma) if mixture.cross.surface_energy is not None else mixture.cross
+    return Simulation(positions, radii, velocities, materials, species=species, cross_pair=cross, **kwargs)
+
+
+def _mixed_time_step(surface_energy, radius, materials, min_steps_per_period=25.0):
+    """`preparation_time_step` of the most demanding species (docs/mixtures.md): an unlike pair's
+    E* and m* lie between its two species', so its bond period does too."""
+    return min(preparation_time_step(surface_energy, radius, m, min_steps_per_period) for m in materials)
+
+
 def pack(n_particles, radius, *, seed, material, model, settings, progress=False, threads=None,
-         radii=None) -> _Packing:
+         radii=None, mixture=None) -> _Packing:
     """Stages 1-2: insertion and the centripetal pull at gamma_pack (docs/preparation.md, stages 1-2).
 
     radii: (n_particles,) unequal primary radii [m] (docs/polydisperse.md; `radius` is then their
-    smallest); None: all equal to `radius`."""
+    smallest); None: all equal to `radius`. mixture: a `Mixture` (docs/mixtures.md): the species
+    are given after the insertion; None: one material."""
     s = settings
     rng = np.random.default_rng(seed)
     t0 = wallclock.perf_counter()
@@ -598,13 +651,14 @@ def pack(n_particles, radius, *, seed, material, model, settings, progress=False
         radii = np.asarray(radii, dtype=np.float64)
         region = (math.fsum(radii**3) / s.insertion_solid_fraction) ** (1.0 / 3.0)
         positions = insert_random_sized(radii, region, rng)
+    species = None if mixture is None else assign_species(positions, radii, mixture, seed)
     log = [{"stage": "insertion", "region_radius_m": region, "wall_time_s": wallclock.perf_counter() - t0,
             **_measures(positions, radii, np.zeros(0, np.int64), np.zeros(0, np.int64))}]
 
-    sim = Simulation(positions, radii, np.zeros((n_particles, 3)),
-                     material.with_surface_energy(_packing_gamma(s, model)), wall=False, gravity=False,
-                     dt=preparation_time_step(0.0, radius, material), model=model,
-                     skin=s.skin_fraction * radius, threads=threads)
+    sim = _preparation_simulation(positions, radii, np.zeros((n_particles, 3)), material, mixture, species,
+                                  _packing_gamma(s, model), wall=False, gravity=False,
+                                  dt=_mixed_time_step(0.0, radius, _species_materials(material, mixture)),
+                                  model=model, skin=s.skin_fraction * radius, threads=threads)
     mark = _mark(sim)
     sim.centripetal_acceleration = s.centripetal_acceleration
     sim.centripetal_centre = np.zeros(3)
@@ -622,7 +676,7 @@ def pack(n_particles, radius, *, seed, material, model, settings, progress=False
     measures = {k: entry[k] for k in ("diameter_m", "solid_fraction", "coordination_number", "bonds",
                                       "kinetic_energy_per_particle_j")}
     return _Packing(sim.positions.copy(), sim.velocities.copy(), sim.angular_velocities.copy(),
-                    sim.contact_state(), radii, measures, log)
+                    sim.contact_state(), radii, measures, log, species)
 
 
 def residual_kinetic_energy_threshold(surface_energy, radius, material, settings) -> float:
@@ -644,17 +698,36 @@ def _ramp_value(start, end, s):
     return start + (end - start) * s
 
 
+def _relaxation_threshold(sim, radius, settings, material) -> float:
+    """`residual_kinetic_energy_threshold` of the weakest bond among the pair types now in force."""
+    gammas = sim.pair_surface_energies
+    if gammas.size == 1:
+        return residual_kinetic_energy_threshold(float(gammas[0]), radius, material, settings)
+    table = sim._contact_table().pair
+    energies = [bond_energy(g, radius, table[t, 0]) for t, g in enumerate(gammas) if g > 0]
+    cap = settings.residual_kinetic_energy
+    return min(cap, settings.residual_bond_energy_fraction * min(energies)) if energies else cap
+
+
 def finish(packing: _Packing, surface_energy, *, seed, material, model, settings, progress=False,
-           threads=None) -> Agglomerate:
-    """Stages 3-5 for one gamma, from a packing: ramp, relaxation, quiet check (docs/preparation.md)."""
+           threads=None, mixture=None) -> Agglomerate:
+    """Stages 3-5 for one gamma, from a packing: ramp, relaxation, quiet check (docs/preparation.md).
+
+    mixture: the packing's `Mixture` (docs/mixtures.md): each pair type's gamma ramps from
+    gamma_pack to its own target, the pull lowered by the weakest."""
     s = settings
     radius = float(packing.radii.min())
     g_pack = _packing_gamma(s, model)
-    dt = preparation_time_step(max(g_pack, surface_energy), radius, material, s.min_steps_per_bond_period)
-    sim = Simulation(packing.positions, packing.radii, packing.velocities, material.with_surface_energy(g_pack),
-                     angular_velocities=packing.angular_velocities, wall=False, gravity=False, dt=dt,
-                     model=model, skin=s.skin_fraction * radius, threads=threads,
-                     contacts={k: np.array(v, copy=True) for k, v in packing.contacts.items()})
+    target = material.with_surface_energy(surface_energy)
+    targets = ([float(surface_energy)] if mixture is None
+               else [float(g) for g in mixture.pair_surface_energies(target)])
+    dt = _mixed_time_step(max(g_pack, *targets), radius, _species_materials(target, mixture),
+                          s.min_steps_per_bond_period)
+    sim = _preparation_simulation(packing.positions, packing.radii, packing.velocities, material, mixture,
+                                  packing.species, g_pack, angular_velocities=packing.angular_velocities,
+                                  wall=False, gravity=False, dt=dt, model=model, skin=s.skin_fraction * radius,
+                                  threads=threads,
+                                  contacts={k: np.array(v, copy=True) for k, v in packing.contacts.items()})
     sim.centripetal_centre = np.zeros(3)
     sim.centripetal_acceleration = s.centripetal_acceleration
     sim.drag_rate = s.drag_rate
@@ -668,21 +741,21 @@ def finish(packing: _Packing, surface_energy, *, seed, material, model, settings
         done = 0
         for k in range(s.ramp_updates):
             frac = (k + 1) / s.ramp_updates
-            gamma = _ramp_value(g_pack, surface_energy, frac)
+            gammas = [_ramp_value(g_pack, g, frac) for g in targets]
             pull = s.centripetal_acceleration * (1.0 - frac)
             if g_pack > 0:
-                pull *= min(1.0, gamma / g_pack)
-            sim.surface_energy = gamma
+                pull *= min(1.0, min(gammas) / g_pack)
+            sim.pair_surface_energies = gammas
             sim.centripetal_acceleration = pull
             todo = int(round(n_ramp * frac)) - done
             _run(sim, todo, bar)
             done += todo
-    sim.surface_energy = surface_energy
+    sim.pair_surface_energies = targets
     sim.centripetal_acceleration = 0.0
     log.append(_record(sim, "ramp", mark))
 
     # stage 4: relax with drag
-    threshold = residual_kinetic_energy_threshold(surface_energy, radius, material, s)
+    threshold = _relaxation_threshold(sim, radius, s, material)
     mark = _mark(sim)
     with _bar(progress, int(round(s.relax_max_time / dt)), f"relax {tag}") as bar:
         quiet = _until(sim, s, s.relax_min_time, s.relax_max_time, lambda sim: _ke_per_particle(sim) < threshold, bar)
@@ -712,7 +785,7 @@ def finish(packing: _Packing, surface_energy, *, seed, material, model, settings
         positions=sim.positions.copy(), radii=sim.radii.copy(), velocities=sim.velocities.copy(),
         angular_velocities=sim.angular_velocities.copy(), contacts=state, surface_energy=float(surface_energy),
         material=material.with_surface_energy(surface_energy), model=model, seed=int(seed), settings=s,
-        packing=dict(packing.measures), log=[*packing.log, *log],
+        packing=dict(packing.measures), log=[*packing.log, *log], species=packing.species, mixture=mixture,
     )
 
 
@@ -795,7 +868,7 @@ def primary_radii(sizes, n_particles, seed):
 
 def iter_family(surface_energies, *, n_particles=5000, diameter=5e-6, seed=0, material=None, options=None,
                 model=None, settings=None, progress=False, threads=None, size_distribution="mono",
-                size_spread=0.0, size_file=None) -> Iterator[Agglomerate]:
+                size_spread=0.0, size_file=None, mixture=None) -> Iterator[Agglomerate]:
     """One packing, then yield one gamma-ramped agglomerate per surface energy, as each is done.
 
     Arguments as for `build_agglomerate`; `surface_energies` a sequence of gamma [J/m^2].
@@ -808,18 +881,23 @@ def iter_family(surface_energies, *, n_particles=5000, diameter=5e-6, seed=0, ma
     if max(gammas) > 0 and not model.adhesive:
         raise InputError(f"the normal law {model.normal!r} has no adhesion: build with surface energy 0, or use "
                          f"the normal law 'jkr'")
+    if mixture is not None and not isinstance(mixture, Mixture):
+        raise InputError("mixture must be an agglodem Mixture (or None: one material)")
+    if mixture is not None and not model.adhesive and mixture.surface_energy:
+        raise InputError(f"the normal law {model.normal!r} has no adhesion: give the mixture surface energy 0")
     sizes = PrimarySizes(diameter=diameter, distribution=size_distribution, spread=size_spread, file=size_file)
     smallest, radii = primary_radii(sizes, n, seed)
-    # the time steps follow the smallest primary (docs/polydisperse.md)
-    check_preparation_steps(smallest, gammas, material, model, settings)
+    # the time steps follow the smallest primary (docs/polydisperse.md), and the most demanding species
+    for species_material in _species_materials(material, mixture):
+        check_preparation_steps(smallest, gammas, species_material, model, settings)
     setting("diameter").advise(diameter)
     common = dict(seed=seed, material=material, model=model, settings=settings, progress=progress,
                   threads=threads)
 
     def members():
-        packing = pack(n, 0.5 * smallest, radii=radii, **common)
+        packing = pack(n, 0.5 * smallest, radii=radii, mixture=mixture, **common)
         for gamma in gammas:
-            agglomerate = finish(packing, gamma, **common)
+            agglomerate = finish(packing, gamma, mixture=mixture, **common)
             if not sizes.mono:
                 agglomerate.sizes = sizes.to_dict()
             yield agglomerate
@@ -834,8 +912,11 @@ def build_family(surface_energies, **kwargs) -> list[Agglomerate]:
 
 def build_agglomerate(n_particles=5000, diameter=5e-6, *, surface_energy, seed=0, material=None, options=None,
                       model=None, settings=None, progress=False, threads=None, size_distribution="mono",
-                      size_spread=0.0, size_file=None):
+                      size_spread=0.0, size_file=None, mixture=None):
     """Prepare an agglomerate of `n_particles` primaries of `diameter` [m] (docs/preparation.md).
+
+    mixture: a `Mixture`, a second material for a share of the primaries, at random or as a
+    core (docs/mixtures.md); None: one material, the paper's.
 
     size_distribution "mono" (the paper's: every primary `diameter`), "lognormal" or "normal"
     (mean `diameter`, standard deviation size_spread x diameter) or "file" (diameters [m] drawn from
@@ -851,5 +932,6 @@ def build_agglomerate(n_particles=5000, diameter=5e-6, *, surface_energy, seed=0
     single, gammas = check_surface_energies(surface_energy)
     family = build_family(gammas, n_particles=n_particles, diameter=diameter, seed=seed, material=material,
                           options=options, model=model, settings=settings, progress=progress, threads=threads,
-                          size_distribution=size_distribution, size_spread=size_spread, size_file=size_file)
+                          size_distribution=size_distribution, size_spread=size_spread, size_file=size_file,
+                          mixture=mixture)
     return family[0] if single else family

@@ -365,6 +365,9 @@ def collide(a, b, velocity, *, output=None, overwrite=False, resume=False, progr
         raise InputError(
             f"A and B differ in material or surface energy (gamma {a.surface_energy:g} and {b.surface_energy:g} "
             f"J/m^2): a collision runs one material; prepare both with the same material and surface energy")
+    if getattr(a, "mixture", None) is not None or getattr(b, "mixture", None) is not None:
+        raise InputError("a collision of two-material agglomerates is not supported yet "
+                         "(docs/mixtures.md#what-is-not-here): collide agglomerates of one material")
     model = a.model if model is None else model
     check_velocity(velocity, float(min(a.radii.min(), b.radii.min())), a.material)
     out = None if output is None else Path(output)

@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..analysis.by_species import fragment_species_share, species_measures
 from ..analysis.fragments import fragment_labels, fragment_table
 from ..analysis.measures import (
     broken_off_fraction,
@@ -63,6 +64,7 @@ from ..io.timeseries import TimeSeriesWriter
 from ..physics.contact.model import as_model
 from ..integrate.time_step import AdaptiveStep
 from ..physics.materials import default_time_step, particle_mass
+from ..physics.species import contact_table
 from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
 from ..physics.contact.history import FT_X, FT_Z, U_X, U_Z
@@ -194,6 +196,8 @@ def checkpoint_units(arrays):
     units = {k: "1" for k in arrays if k not in ("positions", "velocities", "angular_velocities")}
     units.update(acc="m/s^2", ang_acc="rad/s^2", exit_velocity="m/s", wall_force_per_particle="N",
                  ref_positions="m", centripetal_centre="m")
+    if "pair_surface_energies" in arrays:  # several materials (docs/mixtures.md)
+        units["pair_surface_energies"] = "J/m^2"
     return units
 
 
@@ -285,7 +289,10 @@ def place_for_impact(agglomerate, settings, wall=None):
     x = np.array(agglomerate.positions, dtype=np.float64)
     radii = np.asarray(agglomerate.radii, dtype=np.float64)
     contacts = {k: np.array(v, copy=True) for k, v in agglomerate.contacts.items()}
-    if np.all(radii == radii[0]):
+    if getattr(agglomerate, "mixture", None) is not None:
+        mass = agglomerate.masses  # two materials: each primary's own density
+        centre = (mass @ x) / math.fsum(mass)
+    elif np.all(radii == radii[0]):
         centre = x.mean(axis=0)  # identical primaries: centroid = centre of mass
     else:
         mass = radii**3  # the centre of mass of unequal primaries of one density
@@ -349,12 +356,18 @@ class ImpactRun:
         if material is not None and not isinstance(material, Material):
             raise InputError("material must be an agglodem Material")
         self.material = agglomerate.material if material is None else material
+        # a two-material agglomerate (docs/mixtures.md): the given material replaces species 0's
+        self.mixture = getattr(agglomerate, "mixture", None)
+        self.materials = ((self.material.with_surface_energy(agglomerate.surface_energy),) if self.mixture is None
+                          else self.mixture.materials(self.material.with_surface_energy(agglomerate.surface_energy)))
         self.wall = PlaneWall()
         self.output = None if output is None else Path(output)
         radius = float(np.min(agglomerate.radii))
-        check_velocity(settings.velocity, radius, self.material)
-        self.dt = settings.dt if settings.dt is not None else default_time_step(
-            settings.velocity, radius, self.material)
+        for species_material in self.materials:
+            check_velocity(settings.velocity, radius, species_material)
+        # the step of the most demanding species (the shortest Rayleigh time)
+        self.dt = settings.dt if settings.dt is not None else min(
+            default_time_step(settings.velocity, radius, m) for m in self.materials)
         self.adaptive = settings.time_step == "adaptive"
         # an oblique impact: V_n towards the wall, V_t along the tangent t (docs/oblique.md)
         self.tangent = np.array([1.0, 0.0, 0.0])
@@ -378,15 +391,23 @@ class ImpactRun:
                                else radius)
         self.pancake_apex = (settings.pancake_apex if settings.pancake_apex is not None
                              else 2.0 * self.primary_radius)
-        self.wall_period = wall_vibration_period(
-            particle_mass(np.asarray(agglomerate.radii, dtype=np.float64), self.material.density), radius,
-            self.material)
+        masses = (particle_mass(np.asarray(agglomerate.radii, dtype=np.float64), self.material.density)
+                  if self.mixture is None else agglomerate.masses)
+        self.wall_period = wall_vibration_period(masses, radius, self.material)
         self.settle_window = (settings.settle_time if settings.settle_time is not None
                               else max(SETTLE_PERIODS * self.wall_period, SETTLE_MIN_SAMPLES * settings.sample_interval))
         from .agglomerate import bond_cycle_energy
 
         self.bond_energy = (bond_cycle_energy(agglomerate.surface_energy, radius, self.material)
                             if agglomerate.surface_energy > 0 else None)
+        if self.mixture is not None:  # the weakest bond of the pair types
+            from .agglomerate import bond_energy
+
+            table = contact_table(agglomerate.species, self.materials,
+                                  self.mixture.pair_surface_energies(self.materials[0]), self.mixture.cross)
+            energies = [bond_energy(g, radius, table.pair[t, 0])
+                        for t, g in enumerate(self.mixture.pair_surface_energies(self.materials[0])) if g > 0]
+            self.bond_energy = min(energies) if energies else None
         self.config = {
             "agglodem_version": __version__,
             "impact": settings.to_dict(),
@@ -400,6 +421,7 @@ class ImpactRun:
             "contact_time_s": self.contact_time,
             "pancake_apex_m": self.pancake_apex,
             "material": self.material.to_dict(),
+            **({"mixture": self.mixture.to_dict()} if self.mixture is not None else {}),
             "surface_energy_j_m2": float(agglomerate.surface_energy),
             "contact_options": self.model.options.to_dict(),
             "contact_model": self.model.to_dict(),
@@ -425,11 +447,11 @@ class ImpactRun:
         hw = settings.domain_half_width
         self.domain = (DomainBox((-hw, -hw, 0.0), (math.inf, hw, settings.domain_height)) if self.tangential_speed
                        else DomainBox.around((0.0, 0.0), hw, settings.domain_height))
-        material = self.material.with_surface_energy(agglomerate.surface_energy)
+        mixed = {} if self.mixture is None else {"species": agglomerate.species, "cross_pair": self.mixture.cross}
         self.sim = Simulation(
-            positions, agglomerate.radii, velocities, material, angular_velocities=np.zeros((n, 3)),
-            wall=[self.wall], gravity=True, dt=self.dt, model=self.model, contacts=contacts,
-            domain=self.domain, threads=settings.threads)
+            positions, agglomerate.radii, velocities, self.materials if mixed else self.materials[0],
+            angular_velocities=np.zeros((n, 3)), wall=[self.wall], gravity=True, dt=self.dt, model=self.model,
+            contacts=contacts, domain=self.domain, threads=settings.threads, **mixed)
         bonds = self.sim.bonds()
         tracker = ImpactTracker(settings.velocity, normal_speed=self.normal_speed,
                                 tangent=self.tangent if self.tangential_speed else None,
@@ -441,9 +463,9 @@ class ImpactRun:
         self.state = _RunState(tracker=tracker, bonds_at_impact=(bonds["i"].copy(), bonds["j"].copy()),
                                coordination_initial=coordination_number(n, bonds["i"], bonds["j"]))
         # adaptive: dt per sample interval (`integrate/time_step.py`), from the Table 2 step up
-        self.stepper = AdaptiveStep(self.dt, default_time_step(0.0, radius, self.material), settings.sample_interval,
-                                    self.material, self.sim.radii, self.sim.masses, self.sim.skin,
-                                    settings.velocity) if self.adaptive else None
+        self.stepper = AdaptiveStep(self.dt, min(default_time_step(0.0, radius, m) for m in self.materials),
+                                    settings.sample_interval, self.materials, self.sim.radii, self.sim.masses,
+                                    self.sim.skin, settings.velocity) if self.adaptive else None
         self.state.step_record = self.stepper.first_record() if self.adaptive else None
         self.sample_steps = max(1, int(round(settings.sample_interval / self.dt)))
         self.total_steps = int(round(self.end_time / self.dt))
@@ -754,6 +776,10 @@ class ImpactRun:
         row, labels, bonds = self._measure()
         table = fragment_table(labels, sim.positions, sim.velocities, sim.radii, sim.masses, sim.wall_contacts(),
                                s.velocity, active=sim.active)
+        by_species = None
+        if self.mixture is not None:  # docs/mixtures.md
+            table["species_1_fraction"] = fragment_species_share(labels, sim.species)
+            by_species = species_measures(labels, sim.species, st.bonds_at_impact, (bonds["i"], bonds["j"]))
         tracked = st.tracker.result()
         cor, cor_note = st.tracker.restitution()
         rebound = st.tracker.rebound()
@@ -810,6 +836,7 @@ class ImpactRun:
             "rotation_seed": s.rotation_seed,
             "contact_options": self.model.options.to_dict(),
             "contact_model": self.model.to_dict(),
+            **({"by_species": by_species, "mixture": self.mixture.to_dict()} if by_species is not None else {}),
             "agglodem_version": __version__,
         }
         series = {k: np.array([r[k] for r in st.rows]) for k in TIMESERIES_COLUMNS}

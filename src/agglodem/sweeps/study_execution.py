@@ -90,7 +90,8 @@ def _prepare_packing(spec: dict, cache: str):
         warnings.simplefilter("always")
         smallest, radii = primary_radii(PrimarySizes.from_dict(spec["sizes"]), spec["n_particles"], spec["seed"])
         packing = pack(spec["n_particles"], 0.5 * smallest, radii=radii, seed=spec["seed"], material=spec["material"],
-                       model=spec["model"], settings=spec["settings"], threads=spec["threads"])
+                       model=spec["model"], settings=spec["settings"], threads=spec["threads"],
+                       mixture=spec.get("mixture"))
     with atomic_path(cache) as tmp:
         tmp.write_bytes(pickle.dumps((key, packing)))
     return packing, [f"packing: {w.message}" for w in caught]
@@ -104,7 +105,8 @@ def _prepare_member(packed, spec: dict, surface_energy: float, path: str):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         agglomerate = finish(packing, surface_energy, seed=spec["seed"], material=spec["material"],
-                             model=spec["model"], settings=spec["settings"], threads=spec["threads"])
+                             model=spec["model"], settings=spec["settings"], threads=spec["threads"],
+                             mixture=spec.get("mixture"))
     if spec["sizes"]["distribution"] != "mono":
         agglomerate.sizes = spec["sizes"]
     agglomerate.save(path)
@@ -291,14 +293,16 @@ def _execute(study, out, todo, have, build, report, *, workers, scheduler, clien
             spec = {"n_particles": study.agglomerate.n_particles, "diameter": study.agglomerate.diameter,
                     "seed": study.agglomerate.seed, "material": study.material, "model": study.model,
                     "settings": study.agglomerate.preparation, "threads": study.execution.threads_per_point,
-                    "sizes": study.agglomerate.sizes.to_dict()}
+                    "sizes": study.agglomerate.sizes.to_dict(), "mixture": study.agglomerate.mixture}
             spec["key"] = {"n_particles": spec["n_particles"], "diameter": spec["diameter"], "seed": spec["seed"],
                            "material": study.material.to_dict(), "model": study.model.to_dict(),
                            "settings": study.agglomerate.preparation.to_dict(),
                            # equal primaries keep the key they had before sizes could differ
                            **({} if study.agglomerate.sizes.mono else {"sizes": spec["sizes"],
                                                                          "size_file_digest": _file_digest(
-                                                                             spec["sizes"]["file"])})}
+                                                                             spec["sizes"]["file"])}),
+                           # one material keeps the key it had before mixtures
+                           **({} if spec["mixture"] is None else {"mixture": spec["mixture"].to_dict()})}
             echo(f"preparing {len(build)} agglomerate(s) of {study.agglomerate.n_particles} primaries "
                  f"(one packing, one gamma ramp each)")
             packing = client.submit(_prepare_packing, spec, str(out / "agglomerates" / "packing.pickle"),

@@ -138,6 +138,9 @@ def check_agglomerate(agglomerate, study: Study, surface_energy, path) -> None:
         wanted["sizes"] = spec.sizes.to_dict()
         found["sizes"] = agglomerate.sizes
         found["diameter_m"] = (agglomerate.sizes or {}).get("diameter", found["diameter_m"])
+    if spec.mixture is not None or getattr(agglomerate, "mixture", None) is not None:  # docs/mixtures.md
+        wanted["mixture"] = None if spec.mixture is None else spec.mixture.to_dict()
+        found["mixture"] = None if agglomerate.mixture is None else agglomerate.mixture.to_dict()
     if math.isclose(found["diameter_m"], wanted["diameter_m"], rel_tol=1e-12):
         found["diameter_m"] = wanted["diameter_m"]
     diff = _differences(found, wanted)

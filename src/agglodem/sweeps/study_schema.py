@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import InputError
 from ..physics.contact.model import ContactModel, ContactOptions
 from ..physics.materials import Material
+from ..settings.build import MIX_SETTINGS, mixture_of, mixture_values
 from ..settings.definitions import MAX_SURFACE_ENERGY, by_table, setting
 from ..settings.resolve import contact_model, model_values
 from ..settings.toml_text import dumps_toml
@@ -124,6 +125,12 @@ def _read_settings(section, table, settings, extra=()):
     return {by_key[k].name: by_key[k].check_toml(v, section) for k, v in table.items() if k in by_key}
 
 
+def _mixture_settings(mixture) -> dict:
+    """{name: value or None} of every mix_* and cross_* setting of a study's `Mixture` (or None)."""
+    values = mixture_values(mixture)
+    return {m.name: values.get(m.name) for m in MIX_SETTINGS}
+
+
 def _write_settings(values, settings):
     """{toml key: value} of the settings' values, None values left out (TOML has no null)."""
     out = {}
@@ -212,6 +219,8 @@ class AgglomerateSpec:
     size_spread: float = 0.0
     size_file: str | None = None
     preparation: object = None
+    #: a second material (`Mixture`, docs/mixtures.md; the mix_* and cross_* keys); None: one material
+    mixture: object = None
 
     def __post_init__(self):
         from ..setups.agglomerate import PreparationSettings
@@ -465,6 +474,7 @@ class Study:
             "material": _write_settings(asdict(self.material), by_table("material")),
             "model": _write_settings(model_values(self.model), by_table("model")),
             "agglomerate": {**_write_table(vars(self.agglomerate), _AGGLOMERATE_KEYS),
+                            **_write_settings(_mixture_settings(self.agglomerate.mixture), MIX_SETTINGS),
                             "preparation": _write_settings(self.agglomerate.preparation.to_dict(),
                                                            by_table("agglomerate.preparation"))},
             "axes": _write_table(asdict(self.axes), _AXES_KEYS),
@@ -528,6 +538,8 @@ def _study_from_tables(raw: dict) -> Study:
     model = _wrap("model", contact_model, values={**legacy, **model})
     agg_raw = dict(raw.get("agglomerate", {}))
     prep_raw = agg_raw.pop("preparation", {})
+    mix_keys = {m.toml for m in MIX_SETTINGS}
+    mix_raw = {k: agg_raw.pop(k) for k in list(agg_raw) if k in mix_keys}
     agg = _read_table("agglomerate", agg_raw, _AGGLOMERATE_KEYS,
                       {"n_particles": 5000, "diameter": 5e-6, "seed": 0, "directory": None,
                        "size_distribution": "mono", "size_spread": 0.0, "size_file": None})
@@ -537,6 +549,8 @@ def _study_from_tables(raw: dict) -> Study:
         agg["directory"] = str((Path(raw.get("_base_dir", ".")) / agg["directory"]).resolve())
     if agg["size_file"] is not None:  # as the directory: relative to the study file
         agg["size_file"] = str((Path(raw.get("_base_dir", ".")) / agg["size_file"]).resolve())
+    agg["mixture"] = _wrap("agglomerate", mixture_of, values=_read_settings("agglomerate", mix_raw, MIX_SETTINGS),
+                           material=material)
     agglomerate = AgglomerateSpec(**agg)
 
     axes_raw = raw.get("axes")
