@@ -29,7 +29,9 @@ def _interrupt(signum, frame):
 @click.option("--progress/--no-progress", default=True, show_default=True, help="Progress bar over points.")
 @report_errors
 def command(study_file, output, preset, workers, scheduler, dry_run, progress):
-    """Run a regime-map study (docs/study.md): one impact per (gamma, V, rotation) on Dask, one table."""
+    """Run a regime-map study (docs/study.md): one impact per (gamma, V, rotation) on Dask, one table; or,
+    with [study] kind = "collision", one collision per (gamma, V, impact parameter, rotation)
+    (docs/collisions.md#a-collision-study)."""
     from ..sweeps.study import check_study, is_finished, load_study, point_dir, run_study
 
     study = load_study(study_file, preset=preset)  # checks every value, and what each point would refuse

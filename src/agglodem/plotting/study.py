@@ -120,7 +120,10 @@ class StudyData:
         has_table = any((self.folder / name).is_file() for name in ("results.parquet", "results.csv"))
         if (self.folder / "study.toml").is_file():
             self.study = load_study(self.folder / "study.toml")
-        if self.study is not None and ((self.folder / "points").is_dir() or not has_table):
+        if self.study is not None and self.study.kind == "collision":  # no wall: no master curve
+            self.table = write_results(self.study, self.folder) if refresh else results_table(self.study, self.folder)
+            self.master_curve = None
+        elif self.study is not None and ((self.folder / "points").is_dir() or not has_table):
             if refresh:
                 self.table = write_results(self.study, self.folder)
                 self.master_curve = fit_study(self.folder, self.table, self.study)
@@ -185,16 +188,59 @@ def _cells(table):
 
 
 def plot_study(study_dir):
-    """Draw the figures of a study folder into study_dir/figures/; returns the files written."""
+    """Draw the figures of a study folder into study_dir/figures/; returns the files written. A
+    collision study gets its outcome map (`collision_outcome_figure`)."""
     data = StudyData(study_dir)
     out = data.folder / "figures"
     out.mkdir(exist_ok=True)
     written = []
+    if data.study is not None and data.study.kind == "collision":
+        path = out / "collision_outcomes.png"
+        _save(collision_outcome_figure(data), path)
+        return [path]
     for name, make in figure_makers().items():
         path = out / name
         _save(make(data), path)
         written.append(path)
     return written
+
+
+#: Marker and colour of each collision outcome (docs/collisions.md).
+COLLISION_STYLE = {"miss": ("o", "lightgrey"), "bounce": ("^", "tab:blue"), "stick": ("s", "tab:green"),
+                   "fragment": ("D", "tab:orange"), "shatter": ("X", "tab:red")}
+
+
+def collision_outcome_figure(data):
+    """A collision study's outcomes: one panel per gamma, relative speed V against impact parameter b,
+    one marker per finished point (orientations side by side), labelled with the fraction of the
+    primaries not in the largest fragment."""
+    table = data.table
+    gammas = sorted({float(g) for g in table["surface_energy_j_m2"]}) if len(table) else []
+    fig = Figure(figsize=(4.2 * max(1, len(gammas)), 3.8), layout="constrained")
+    axes = fig.subplots(1, max(1, len(gammas)), squeeze=False)
+    if not gammas:
+        _empty(axes[0, 0], "no finished collision yet")
+    for ax, g in zip(axes[0], gammas):
+        rows = table[table["surface_energy_j_m2"] == g]
+        seen = set()
+        for _, row in rows.iterrows():
+            marker, colour = COLLISION_STYLE.get(row["outcome"], ("?", "black"))
+            offset = 0.06 * int(row["rotation"])
+            label = row["outcome"] if row["outcome"] not in seen else None
+            seen.add(row["outcome"])
+            ax.scatter(row["velocity_m_s"] * (1 + offset), row["impact_parameter_m"] * 1e6, marker=marker,
+                       color=colour, s=60, label=label, edgecolors="black", linewidths=0.5)
+            lost = 1.0 - row["largest_fragment_size"] / (row["n_a"] + row["n_b"])
+            ax.annotate(f"{lost:.2f}", (row["velocity_m_s"] * (1 + offset), row["impact_parameter_m"] * 1e6),
+                        textcoords="offset points", xytext=(5, 5), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_xlabel("relative speed V [m/s]")
+        ax.set_ylabel("impact parameter b [µm]")
+        ax.set_title(f"γ = {_g(g)} J/m²", fontsize=10)
+        ax.legend(fontsize=7, loc="best")
+    fig.suptitle(f"{data.label()}: collision outcomes (labels: fraction outside the largest fragment)",
+                 fontsize=10)
+    return fig
 
 
 def figure_makers() -> dict:

@@ -122,9 +122,13 @@ def _study_data(folder: Path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SettingWarning)  # said when the study was run
         try:
-            return StudyData(folder, refresh=False)
+            data = StudyData(folder, refresh=False)
         except AgglodemError as exc:
             raise InputError(f"{folder} holds a study this agglodem cannot read: {exc}") from None
+    if data.study is not None and data.study.kind == "collision":
+        raise InputError(f"{folder} holds a collision study: the report is of regime maps; its table is "
+                         f"{folder / 'results.csv'}, and `agglodem plot {folder}` draws its outcome map")
+    return data
 
 
 def _study_running(folder: Path) -> bool:

@@ -113,10 +113,12 @@ def _prepare_member(packed, spec: dict, surface_energy: float, path: str):
     return path, notes + [f"gamma = {surface_energy:g}: {w.message}" for w in caught]
 
 
-def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, draw_point):
-    """One point: `impact(..., resume=True)` in its folder, then `draw_point(run_dir)` if given.
+def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, draw_point, collision=False):
+    """One point: `impact(..., resume=True)` in its folder (a collision study: `collide(A, A, ...,
+    resume=True)`, the agglomerate against a copy of itself), then `draw_point(run_dir)` if given.
 
     Returns {"summary"} or {"error"}."""
+    from ..setups.collision import collide
     from ..setups.impact import impact
 
     path = agglomerate[0] if isinstance(agglomerate, tuple) else agglomerate
@@ -125,7 +127,10 @@ def _run_point(agglomerate, run_dir: str, velocity: float, settings: dict, draw_
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = impact(path, velocity, output=run_dir, resume=True, progress=False, **settings)
+            if collision:
+                result = collide(path, path, velocity, output=run_dir, resume=True, progress=False, **settings)
+            else:
+                result = impact(path, velocity, output=run_dir, resume=True, progress=False, **settings)
     except AgglodemError as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
     notes = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
@@ -220,7 +225,8 @@ def run_study(study: Study, output, *, workers=None, scheduler=None, client=None
             try:
                 from .master_curve import fit_study
 
-                report.master_curve = fit_study(out, report.table, study)
+                # the master curve is the wall impacts' damage ratio against Delta (paper Fig. 13)
+                report.master_curve = fit_study(out, report.table, study) if study.kind == "impact" else None
             except AgglodemError as exc:
                 echo(f"master curve: {exc}")
     return report
@@ -314,7 +320,8 @@ def _execute(study, out, todo, have, build, report, *, workers, scheduler, clien
                 prep_futures.append(fut)
         for p in todo:
             fut = client.submit(_run_point, agglomerates[p.surface_energy], str(point_dir(out, p)), p.velocity,
-                                study.impact_settings(p), draw_point,
+                                study.collision_settings(p) if p.collision else study.impact_settings(p),
+                                draw_point if not p.collision else None, p.collision,
                                 key=f"agglodem-point-{p.name}-{tag}", retries=retries, pure=False)
             futures[fut] = p
         bar = None

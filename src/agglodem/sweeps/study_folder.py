@@ -104,6 +104,17 @@ def read_point_summary(output, point: Point) -> dict | None:
     if not is_finished(run_dir):
         return None
     summary = json.loads((run_dir / "summary.json").read_text())
+    if point.collision:  # a collision's rotations are in its config.json (docs/collisions.md)
+        config = json.loads((run_dir / "config.json").read_text()).get("collision", {})
+        found = (summary.get("velocity_m_s"), summary.get("surface_energy_j_m2"), summary.get("impact_parameter_m"),
+                 config.get("rotation_seed"), config.get("rotation_seed_b"))
+        wanted = (point.velocity, point.surface_energy, point.impact_parameter, point.rotation_seed,
+                  point.rotation_seed_b)
+        if found != wanted:
+            raise InputError(f"{run_dir} holds a collision of V = {found[0]} m/s, gamma = {found[1]} J/m^2, b = "
+                             f"{found[2]} m, rotation seeds {found[3]} and {found[4]}, not this point's {wanted}; "
+                             "move it away")
+        return summary
     found = (summary.get("velocity_m_s"), summary.get("surface_energy_j_m2"), summary.get("rotation_seed"),
              summary.get("angle_deg", 0.0))  # runs from before oblique impacts were normal ones
     if found != (point.velocity, point.surface_energy, point.rotation_seed, point.angle):

@@ -15,8 +15,8 @@ from .study_schema import Study
 
 
 #: Columns that come first in the table, in this order.
-INPUT_COLUMNS = ("point", "surface_energy_j_m2", "velocity_m_s", "angle_deg", "rotation", "rotation_seed", "delta",
-                 "regime")
+INPUT_COLUMNS = ("point", "surface_energy_j_m2", "velocity_m_s", "angle_deg", "impact_parameter_m", "rotation",
+                 "rotation_seed", "rotation_seed_b", "delta", "regime", "outcome")
 
 
 def _flatten(d, prefix=""):
@@ -43,6 +43,10 @@ def results_table(study: Study, output):
         row = {"point": p.name, "surface_energy_j_m2": p.surface_energy, "velocity_m_s": p.velocity,
                "angle_deg": p.angle, "rotation": p.rotation, "rotation_seed": p.rotation_seed,
                "delta": summary.get("delta", study.delta(p.velocity, p.surface_energy))}
+        if p.collision:  # no wall, no angle: the offset of B and B's own rotation
+            del row["angle_deg"]
+            row["impact_parameter_m"] = p.impact_parameter
+            row["rotation_seed_b"] = p.rotation_seed_b
         for k, v in _flatten(summary).items():
             row.setdefault(k, v)
         row["point_dir"] = str(Path("points") / p.name)

@@ -175,6 +175,7 @@ _AXES_KEYS = (
     _Key("surface_energies_j_m2", "surface_energies", "floats", "positive"),
     _Key("rotations", "rotations", "int", "positive"),
     _Key("angles_deg", "angles", "floats", "nonnegative"),
+    _Key("impact_parameters_m", "impact_parameters", "floats", "nonnegative"),
 )
 
 _EXECUTION_KEYS = (
@@ -189,8 +190,12 @@ _ANALYSIS_KEYS = (
     _Key("master_curve_exclude_regimes", "master_curve_exclude_regimes", "strings"),
 )
 
+#: What a study's points are: impacts on the wall (the regime map) or agglomerate-agglomerate collisions.
+STUDY_KINDS = ("impact", "collision")
+
 _STUDY_KEYS = (
     _Key("name", "name", "str"),
+    _Key("kind", "kind", "str"),
     _Key("seed", "seed", "int", "nonnegative"),
 )
 
@@ -254,9 +259,12 @@ class Axes:
     surface_energies: tuple
     rotations: int = 1
     angles: tuple = (0.0,)
+    #: a collision study's offsets b [m] of B from A's line of approach (docs/collisions.md)
+    impact_parameters: tuple = (0.0,)
 
     def check(self, section="axes"):
-        for name, unit in (("velocities", "m_s"), ("surface_energies", "j_m2"), ("angles", "deg")):
+        for name, unit in (("velocities", "m_s"), ("surface_energies", "j_m2"), ("angles", "deg"),
+                           ("impact_parameters", "m")):
             values = getattr(self, name)
             if not values:
                 raise InputError(f"[{section}] {name}_{unit} has no values; give at least one")
@@ -351,17 +359,34 @@ class AnalysisSpec:
 
 @dataclass(frozen=True)
 class Point:
-    """One impact of a study: gamma [J/m^2], V [m/s], rotation index and its seed, angle [deg]."""
+    """One impact of a study: gamma [J/m^2], V [m/s], rotation index and its seed, angle [deg]; or, in a
+    collision study, one collision: impact_parameter b [m] (None: an impact), and B rotated by
+    `rotation_seed_b`."""
 
     surface_energy: float
     velocity: float
     rotation: int
     rotation_seed: int
     angle: float = 0.0
+    impact_parameter: float | None = None
+
+    @property
+    def collision(self) -> bool:
+        return self.impact_parameter is not None
+
+    @property
+    def rotation_seed_b(self) -> int | None:
+        """Seed of B's rotation in a collision: SeedSequence(rotation_seed, spawn_key=(1,)), so A and B differ."""
+        if not self.collision:
+            return None
+        return int(np.random.SeedSequence(int(self.rotation_seed), spawn_key=(1,)).generate_state(1)[0])
 
     @property
     def name(self) -> str:
-        """Folder name, e.g. g1e-05_v0.2_r0, or g0.02_v1_a30_r0 at 30 deg (normal impacts keep their names)."""
+        """Folder name, e.g. g1e-05_v0.2_r0, or g0.02_v1_a30_r0 at 30 deg (normal impacts keep their names),
+        or g0.02_v1_b2e-05_r0 for a collision at b = 20 um."""
+        if self.collision:
+            return f"g{self.surface_energy:g}_v{self.velocity:g}_b{self.impact_parameter:g}_r{self.rotation}"
         angle = f"_a{self.angle:g}" if self.angle else ""
         return f"g{self.surface_energy:g}_v{self.velocity:g}{angle}_r{self.rotation}"
 
@@ -381,6 +406,9 @@ class Study:
 
     name: str = "regime-map"
     seed: int = 0
+    #: "impact" (the regime map) or "collision": each point collides the gamma's agglomerate with a
+    #: copy of itself, rotated otherwise, at relative speed V and impact parameter b (docs/collisions.md)
+    kind: str = "impact"
     material: Material = field(default_factory=Material)
     model: ContactModel = field(default_factory=lambda: ContactModel.named("thornton-yin"))
     agglomerate: AgglomerateSpec = field(default_factory=AgglomerateSpec)
@@ -391,7 +419,17 @@ class Study:
     analysis: AnalysisSpec = field(default_factory=AnalysisSpec)
 
     def __post_init__(self):
+        if self.kind not in STUDY_KINDS:
+            raise InputError(f"[study] kind must be one of {', '.join(STUDY_KINDS)}, got {self.kind!r}")
         self.axes.check()
+        for k, ax in enumerate((self.axes, *self.repeats)):
+            section = "axes" if k == 0 else f"repeats[{k - 1}]"
+            if self.kind == "impact" and tuple(ax.impact_parameters) != (0.0,):
+                raise InputError(f"[{section}] impact_parameters_m is an axis of a collision study: add "
+                                 "[study] kind = \"collision\", or drop it")
+            if self.kind == "collision" and tuple(ax.angles) != (0.0,):
+                raise InputError(f"[{section}] angles_deg is an axis of impacts on the wall; a collision study "
+                                 "has impact_parameters_m instead")
         if not self.model.adhesive:
             raise InputError(f"[model] normal law {self.model.normal!r} has no adhesion, and a study's surface "
                              "energies are positive: use the normal law 'jkr'")
@@ -438,17 +476,20 @@ class Study:
     def points(self) -> list[Point]:
         """Every point: the grid (gamma x V x angle x rotations) and the repeats, in gamma, V, angle,
         rotation order."""
+        collision = self.kind == "collision"
         count = {}
         for g in self.axes.surface_energies:
             for v in self.axes.velocities:
-                for a in self.axes.angles:
+                for a in self.axes.impact_parameters if collision else self.axes.angles:
                     count[(g, v, a)] = self.axes.rotations
         for rep in self.repeats:
             for g in rep.surface_energies:
                 for v in rep.velocities:
-                    for a in rep.angles:
+                    for a in rep.impact_parameters if collision else rep.angles:
                         count[(g, v, a)] = max(count[(g, v, a)], rep.rotations)
         seeds = [rotation_seed(self.seed, k) for k in range(max(count.values()))]
+        if collision:  # the third key is the impact parameter
+            return [Point(g, v, k, seeds[k], 0.0, b) for (g, v, b), n in sorted(count.items()) for k in range(n)]
         return [Point(g, v, k, seeds[k], a) for (g, v, a), n in sorted(count.items()) for k in range(n)]
 
     def delta(self, velocity, surface_energy):
@@ -458,6 +499,16 @@ class Study:
 
         m = self.material
         return delta_parameter(m.density, self.agglomerate.radius, m.youngs_modulus, velocity, surface_energy)
+
+    def collision_settings(self, point: Point) -> dict:
+        """`agglodem.collide` keyword arguments of a collision point, besides A, B and V: b, both
+        rotations, and the [run] settings a collision shares (docs/collisions.md); gravity on."""
+        r, e = self.run, self.execution
+        end = None if r.time_after_contact is None else r.gap / point.velocity + r.time_after_contact
+        return dict(impact_parameter=point.impact_parameter, rotation_seed=point.rotation_seed,
+                    rotation_seed_b=point.rotation_seed_b, end_time=end, max_time=r.max_time, dt=r.dt, gap=r.gap,
+                    sample_interval=r.sample_interval, settle_time=r.settle_time, energy_fraction=r.energy_fraction,
+                    checkpoint_interval=e.checkpoint_interval, threads=e.threads_per_point)
 
     def impact_settings(self, point: Point) -> dict:
         """`agglodem.impact` keyword arguments of a point (threads and checkpoints from [execution])."""
@@ -470,7 +521,7 @@ class Study:
     def to_toml_dict(self) -> dict:
         """The resolved study as TOML tables (every key; unit in each key name)."""
         return {
-            "study": {"name": self.name, "seed": self.seed},
+            "study": {"name": self.name, "seed": self.seed, **({"kind": self.kind} if self.kind != "impact" else {})},
             "material": _write_settings(asdict(self.material), by_table("material")),
             "model": _write_settings(model_values(self.model), by_table("model")),
             "agglomerate": {**_write_table(vars(self.agglomerate), _AGGLOMERATE_KEYS),
@@ -499,7 +550,8 @@ class Study:
                 d["agglomerate"].pop(key, None)
         if d["run"].get("time_step") == "table2":
             del d["run"]["time_step"]  # the step studies had before the option: their folders stay theirs
-        return {"seed": self.seed, **{k: d[k] for k in ("material", "model", "agglomerate", "run")}}
+        kind = {"kind": self.kind} if self.kind != "impact" else {}  # impact studies keep their identity
+        return {"seed": self.seed, **kind, **{k: d[k] for k in ("material", "model", "agglomerate", "run")}}
 
 
 def _velocity_unit_hint(velocities) -> str:
@@ -523,7 +575,7 @@ def _study_from_tables(raw: dict) -> Study:
     if unknown:
         raise InputError(f"unknown section{'s' if len(unknown) > 1 else ''} or key {', '.join(unknown)} in the "
                          f"study file; known: preset, {', '.join(f'[{s}]' for s in _SECTIONS)}")
-    top = _read_table("study", raw.get("study", {}), _STUDY_KEYS, {"name": "regime-map", "seed": 0})
+    top = _read_table("study", raw.get("study", {}), _STUDY_KEYS, {"name": "regime-map", "seed": 0, "kind": "impact"})
 
     material = _wrap("material", Material,
                      **_read_settings("material", raw.get("material", {}), by_table("material")))
@@ -556,7 +608,7 @@ def _study_from_tables(raw: dict) -> Study:
     axes_raw = raw.get("axes")
     if axes_raw is None:
         raise InputError("the study file has no [axes]: give velocities_m_s and surface_energies_j_m2")
-    ax = _read_table("axes", axes_raw, _AXES_KEYS, {"rotations": 1, "angles": (0.0,)})
+    ax = _read_table("axes", axes_raw, _AXES_KEYS, {"rotations": 1, "angles": (0.0,), "impact_parameters": (0.0,)})
     for k in ("velocities", "surface_energies"):
         if ax[k] is None:
             raise InputError(f"[axes] needs {k}_{'m_s' if k == 'velocities' else 'j_m2'}")
@@ -568,7 +620,7 @@ def _study_from_tables(raw: dict) -> Study:
     repeats = []
     for k, rep in enumerate(reps_raw):
         r = _read_table(f"repeats[{k}]", rep, _AXES_KEYS, {"rotations": 1})
-        for name in ("velocities", "surface_energies", "angles"):
+        for name in ("velocities", "surface_energies", "angles", "impact_parameters"):
             if r[name] is None:
                 r[name] = getattr(axes, name)
         repeats.append(Axes(**r))
@@ -590,7 +642,7 @@ def _study_from_tables(raw: dict) -> Study:
     execution = Execution(**_read_table("execution", raw.get("execution", {}), _EXECUTION_KEYS, asdict(Execution())))
     analysis = AnalysisSpec(**_read_table("analysis", raw.get("analysis", {}), _ANALYSIS_KEYS,
                                           asdict(AnalysisSpec())))
-    return Study(name=top["name"], seed=top["seed"], material=material, model=model, agglomerate=agglomerate,
+    return Study(name=top["name"], seed=top["seed"], kind=top["kind"], material=material, model=model, agglomerate=agglomerate,
                  axes=axes, repeats=tuple(repeats), run=run, execution=execution, analysis=analysis)
 
 
