@@ -82,6 +82,7 @@ def main():
 
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
     x = np.arange(len(CASES))
+    ticks = [f"{c}\n({r})" for c, r in zip(table["case"], table["regime"])]
     width = 0.38
     for ax, metric, label in ((axes[0], "broken_off_fraction", "broken off (outside the largest fragment)"),
                               (axes[1], "primary_fraction", "free primaries (fragments of one)")):
@@ -94,20 +95,22 @@ def main():
                 values[0] = table[metric][0]
             ax.bar(x + (k - 0.5) * width, values, width, color=colour,
                    label=f"species {k}" + (" (γ = %g J/m²)" % (args.gamma if k == 0 else args.mix_surface_energy)))
-        ax.set_xticks(x, CASES)
+        ax.set_xticks(x, ticks)
+        ax.set_ylim(0, 1.3 * ax.get_ylim()[1])  # room for the legend
         ax.set_ylabel("fraction of the species' primaries")
         ax.set_title(label, fontsize=10)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="upper left")
     ax = axes[2]
     for k, (t, colour) in enumerate((("00", "tab:blue"), ("01", "tab:green"), ("11", "tab:orange"))):
         values = [v if v is not None and v == v else np.nan for v in table[f"pairs_{t}_damage_ratio"]]
         if t == "00":
             values[0] = table["damage_ratio"][0]
         ax.bar(x + (k - 1) * 0.27, values, 0.27, color=colour, label=f"pairs {t[0]}–{t[1]}")
-    ax.set_xticks(x, CASES)
+    ax.set_xticks(x, ticks)
     ax.set_ylabel("damage ratio")
+    ax.set_ylim(0, 1.15)
     ax.set_title("bonds broken, by pair type", fontsize=10)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", ncols=3)
     end = "steady state or cap" if args.end_time is None else f"{args.end_time * 1e6:g} µs after contact"
     fig.suptitle(f"N = {args.particles}, V = {args.velocity:g} m/s, {args.fraction:g} of species 1 "
                  f"(ρ = {args.mix_density:g} kg/m³, E = {args.mix_youngs_modulus:g} Pa); {end}", fontsize=10)
