@@ -155,6 +155,10 @@ def test_bad_collision_input_is_refused(pair):
         collide(a, b, 1.0, impact_parameter=-1e-6)
     with pytest.raises(InputError, match=r"velocity must be positive"):
         collide(a, b, 0.0)
+    # B is placed one gap beyond A's farthest surface: a gap of 0 or less would start them overlapping
+    for gap in (0.0, -1e-6):
+        with pytest.raises(InputError, match=r"gap must be positive"):
+            collide(a, b, 1.0, gap=gap)
     other = agglodem.build_agglomerate(20, surface_energy=1e-3, seed=3, threads=1)
     with pytest.raises(InputError, match="one material"):
         collide(a, other, 1.0)
