@@ -226,7 +226,9 @@ def _cli(*args):
     return [sys.executable, "-m", "agglodem.cli.main", *map(str, args)]
 
 
-def test_ctrl_c_stops_an_impact_at_a_checkpoint_and_prints_the_command_that_resumes_it(tmp_path):
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_stops_an_impact_at_a_checkpoint_and_prints_the_command_that_resumes_it(tmp_path, stop):
+    """Ctrl-C, and SIGTERM as a batch job's time limit sends it, stop the run at a checkpoint."""
     out = tmp_path / "run"
     proc = subprocess.Popen(_cli("impact", AGGLOMERATE, "--velocity", "1", "--end-time", "10e-6", "--rotation-seed",
                                  "2", "--no-figures", "--output", out),
@@ -236,7 +238,7 @@ def test_ctrl_c_stops_an_impact_at_a_checkpoint_and_prints_the_command_that_resu
            and time.monotonic() < deadline):
         time.sleep(0.02)
     assert proc.poll() is None, proc.communicate()
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(stop)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr

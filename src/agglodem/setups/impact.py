@@ -213,11 +213,11 @@ class RunInterrupted(KeyboardInterrupt):
 
 @contextlib.contextmanager
 def _deferred_interrupt(active):
-    """While active (and in the main thread, under Python's own SIGINT handler): the first Ctrl-C
-    sets the returned flag (the run stops at its next checkpoint), a second one interrupts at once."""
+    """While active (in the main thread): the first Ctrl-C, or a SIGTERM (a batch job's time limit,
+    `scancel`, `kill`), sets the returned flag, and the run stops at its next checkpoint; a second
+    one interrupts at once. A signal whose handler someone else has set is left to that handler."""
     flag = []
-    if not (active and threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+    if not (active and threading.current_thread() is threading.main_thread()):
         yield flag
         return
 
@@ -226,11 +226,14 @@ def _deferred_interrupt(active):
             raise KeyboardInterrupt
         flag.append(True)
 
-    previous = signal.signal(signal.SIGINT, handler)
+    ours = [sig for sig, default in ((signal.SIGINT, signal.default_int_handler), (signal.SIGTERM, signal.SIG_DFL))
+            if signal.getsignal(sig) is default]
+    previous = {sig: signal.signal(sig, handler) for sig in ours}
     try:
         yield flag
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def contact_time_after_release(gap, velocity, gravity=GRAVITY_M_S2):
