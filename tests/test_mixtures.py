@@ -272,6 +272,7 @@ def test_the_build_command_takes_a_second_material_and_its_record_rebuilds_it(tm
             "--mix-arrangement", "core-shell", "--threads", "1", "--no-progress"]
     result = CliRunner().invoke(main, [*args, "-o", str(out)])
     assert result.exit_code == 0, result.output
+    assert "species 1 (core-shell): 12 of 30" in result.output
     record = (tmp_path / "mix.build.toml").read_text()
     assert "mix_fraction = 0.4" in record and 'mix_arrangement = "core-shell"' in record
     again = tmp_path / "again.h5"

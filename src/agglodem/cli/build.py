@@ -157,6 +157,9 @@ def _build(surface_energy, more_surface_energies, output, overwrite, config_file
                                  agglomerate.packing, packing["wall_time_s"]))
             wall = sum(s["wall_time_s"] for s in agglomerate.log if s["stage"] in ("ramp", "relaxation", "quiet"))
             line = _line(f"gamma = {agglomerate.surface_energy:g} J/m^2", agglomerate.measures(), wall)
+            if agglomerate.mixture is not None:  # docs/mixtures.md
+                line += (f", species 1 ({agglomerate.mixture.arrangement}): {int(agglomerate.species.sum())} of "
+                         f"{agglomerate.n_particles}")
             if agglomerate.surface_energy > 0 and not agglomerate.holds_together:
                 failed.append(_not_holding(agglomerate, diameter))
                 replaced = Path(path).exists()  # --overwrite was given: the earlier file is not this one
