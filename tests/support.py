@@ -6,6 +6,20 @@ import time
 
 import numpy as np
 
+#: A study file's [agglomerate.preparation] with short stages, for studies of small agglomerates in
+#: tests (plumbing, not the preparation's targets).
+FAST_PREPARATION_TOML = """\
+[agglomerate.preparation]
+packing_min_time_s = 20e-6
+packing_max_time_s = 60e-6
+ramp_time_s = 10e-6
+ramp_updates = 20
+relax_min_time_s = 0.0
+relax_max_time_s = 10e-6
+quiet_time_s = 2e-6
+check_interval_s = 2e-6
+"""
+
 
 def touching_chain(n, radius=2.5e-6, squeeze=1e-9):
     """n spheres on the x axis, each pair overlapping by `squeeze` [m]."""

@@ -10,10 +10,11 @@ from click.testing import CliRunner
 from agglodem.cli.main import main
 from agglodem.errors import InputError
 from agglodem.sweeps.study_schema import load_study
+from support import FAST_PREPARATION_TOML
 
 #: Two agglomerates of 40 primaries, short preparation stages (plumbing, not the preparation's
 #: targets), head-on and off-centre at two speeds, 5 us after their first contact.
-COLLISIONS = """\
+COLLISIONS = f"""\
 [study]
 name = "tiny-collisions"
 kind = "collision"
@@ -21,16 +22,7 @@ kind = "collision"
 [agglomerate]
 n_particles = 40
 
-[agglomerate.preparation]
-packing_min_time_s = 20e-6
-packing_max_time_s = 60e-6
-ramp_time_s = 10e-6
-ramp_updates = 20
-relax_min_time_s = 0.0
-relax_max_time_s = 10e-6
-quiet_time_s = 2e-6
-check_interval_s = 2e-6
-
+{FAST_PREPARATION_TOML}
 [axes]
 velocities_m_s = [0.5, 3.0]
 surface_energies_j_m2 = [0.02]

@@ -14,6 +14,7 @@ import pytest
 from click.testing import CliRunner
 
 from agglodem.cli.main import main
+from support import FAST_PREPARATION_TOML
 from agglodem.errors import InputError
 from agglodem.plotting.study import FIGURES
 from agglodem.sweeps._test_hooks import KILL_ONCE_ENV
@@ -28,8 +29,8 @@ from agglodem.sweeps.study import (
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
-#: The quick preset, shrunk: short preparation stages (plumbing, not SPEC 7 targets).
-TINY = """\
+#: The quick preset, shrunk: short preparation stages (plumbing, not SPEC 7 targets; `support`).
+TINY = f"""\
 preset = "quick"
 
 [study]
@@ -38,16 +39,7 @@ name = "tiny"
 [agglomerate]
 n_particles = 100
 
-[agglomerate.preparation]
-packing_min_time_s = 20e-6
-packing_max_time_s = 60e-6
-ramp_time_s = 10e-6
-ramp_updates = 20
-relax_min_time_s = 0.0
-relax_max_time_s = 10e-6
-quiet_time_s = 2e-6
-check_interval_s = 2e-6
-
+{FAST_PREPARATION_TOML}
 [axes]
 velocities_m_s = [0.2, 5.0]
 surface_energies_j_m2 = [1e-4, 1.0]

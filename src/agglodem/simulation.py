@@ -19,8 +19,8 @@ from .integrate.stepper import (STATUS_NON_FINITE, BodyForces, Domain, advance, 
                                 max_normal_stiffness, rebuild, uniform_constants)
 from .physics.contact.model import as_model
 from .physics.materials import particle_mass, rayleigh_time
-from .physics.species import (CrossPair, check_materials, check_species, contact_table, pair_parameters_of,
-                              pair_surface_energies)
+from .physics.species import (CrossPair, check_materials, check_species, contact_table, n_pair_types,
+                              pair_parameters_of, pair_surface_energies)
 from .physics.walls import PlaneWall, wall_table
 from .physics.contact.history import BONDED, BREAKS, N_FLOAT, N_INT, P_PREV
 
@@ -251,7 +251,7 @@ class Simulation:
     @pair_surface_energies.setter
     def pair_surface_energies(self, values):
         values = np.array(values, dtype=np.float64).reshape(-1)
-        n_types = len(self.materials) * (len(self.materials) + 1) // 2
+        n_types = n_pair_types(len(self.materials))
         if values.shape != (n_types,):
             raise InputError(f"pair_surface_energies needs {n_types} values (one per pair type), got {values.size}")
         for value in values:

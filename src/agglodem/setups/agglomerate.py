@@ -698,15 +698,22 @@ def _ramp_value(start, end, s):
     return start + (end - start) * s
 
 
+def weakest_bond_energy(sim, radius) -> float | None:
+    """W [J] (`bond_energy`) of the weakest bond between primaries of `radius` [m] among `sim`'s pair
+    types, at the surface energies now in force and each type's E*; None without adhesion."""
+    table = sim._contact_table().pair
+    energies = [bond_energy(g, radius, table[t, 0]) for t, g in enumerate(sim.pair_surface_energies) if g > 0]
+    return min(energies) if energies else None
+
+
 def _relaxation_threshold(sim, radius, settings, material) -> float:
     """`residual_kinetic_energy_threshold` of the weakest bond among the pair types now in force."""
     gammas = sim.pair_surface_energies
     if gammas.size == 1:
         return residual_kinetic_energy_threshold(float(gammas[0]), radius, material, settings)
-    table = sim._contact_table().pair
-    energies = [bond_energy(g, radius, table[t, 0]) for t, g in enumerate(gammas) if g > 0]
+    weakest = weakest_bond_energy(sim, radius)
     cap = settings.residual_kinetic_energy
-    return min(cap, settings.residual_bond_energy_fraction * min(energies)) if energies else cap
+    return cap if weakest is None else min(cap, settings.residual_bond_energy_fraction * weakest)
 
 
 def finish(packing: _Packing, surface_energy, *, seed, material, model, settings, progress=False,

@@ -64,7 +64,6 @@ from ..io.timeseries import TimeSeriesWriter
 from ..physics.contact.model import as_model
 from ..integrate.time_step import AdaptiveStep
 from ..physics.materials import default_time_step, particle_mass
-from ..physics.species import contact_table
 from ..physics.walls import PlaneWall
 from ..simulation import GRAVITY_M_S2, DomainBox, Simulation
 from ..physics.contact.history import FT_X, FT_Z, U_X, U_Z
@@ -394,23 +393,34 @@ class ImpactRun:
                                else radius)
         self.pancake_apex = (settings.pancake_apex if settings.pancake_apex is not None
                              else 2.0 * self.primary_radius)
-        masses = (particle_mass(np.asarray(agglomerate.radii, dtype=np.float64), self.material.density)
-                  if self.mixture is None else agglomerate.masses)
-        self.wall_period = wall_vibration_period(masses, radius, self.material)
+        positions, contacts = place_for_impact(agglomerate, settings, self.wall)
+        if self.model.tangential != agglomerate.model.tangential:
+            # one law's tangential history means nothing to another: bonds are kept, springs start unloaded
+            for key in ("history_f", "wall_history_f"):
+                contacts[key][:, FT_X:U_Z + 1] = 0.0
+        n = positions.shape[0]
+        # every primary moves towards the wall at V_n, and along it at V_t
+        direction = -self.normal_speed * np.asarray(self.wall.normal)
+        if self.tangential_speed:
+            direction = direction + self.tangential_speed * self.tangent
+        velocities = np.tile(direction, (n, 1)) + 0.0  # no -0.0
+        # the box around the release point; an oblique impact's is open on the side it slides to (+x),
+        # so that sliding along the wall never leaves it, however long the run (or its extension)
+        hw = settings.domain_half_width
+        self.domain = (DomainBox((-hw, -hw, 0.0), (math.inf, hw, settings.domain_height)) if self.tangential_speed
+                       else DomainBox.around((0.0, 0.0), hw, settings.domain_height))
+        mixed = {} if self.mixture is None else {"species": agglomerate.species, "cross_pair": self.mixture.cross}
+        self.sim = Simulation(
+            positions, agglomerate.radii, velocities, self.materials if mixed else self.materials[0],
+            angular_velocities=np.zeros((n, 3)), wall=[self.wall], gravity=True, dt=self.dt, model=self.model,
+            contacts=contacts, domain=self.domain, threads=settings.threads, **mixed)
+        # the simulation's masses (each primary's species) and its weakest bond among the pair types
+        self.wall_period = wall_vibration_period(self.sim.masses, radius, self.material)
         self.settle_window = (settings.settle_time if settings.settle_time is not None
                               else max(SETTLE_PERIODS * self.wall_period, SETTLE_MIN_SAMPLES * settings.sample_interval))
-        from .agglomerate import bond_cycle_energy
+        from .agglomerate import weakest_bond_energy
 
-        self.bond_energy = (bond_cycle_energy(agglomerate.surface_energy, radius, self.material)
-                            if agglomerate.surface_energy > 0 else None)
-        if self.mixture is not None:  # the weakest bond of the pair types
-            from .agglomerate import bond_energy
-
-            table = contact_table(agglomerate.species, self.materials,
-                                  self.mixture.pair_surface_energies(self.materials[0]), self.mixture.cross)
-            energies = [bond_energy(g, radius, table.pair[t, 0])
-                        for t, g in enumerate(self.mixture.pair_surface_energies(self.materials[0])) if g > 0]
-            self.bond_energy = min(energies) if energies else None
+        self.bond_energy = weakest_bond_energy(self.sim, radius)
         self.config = {
             "agglodem_version": __version__,
             "impact": settings.to_dict(),
@@ -434,27 +444,6 @@ class ImpactRun:
                             "seed": getattr(agglomerate, "seed", None),
                             "digest": _source_digest(agglomerate)},
         }
-        positions, contacts = place_for_impact(agglomerate, settings, self.wall)
-        if self.model.tangential != agglomerate.model.tangential:
-            # one law's tangential history means nothing to another: bonds are kept, springs start unloaded
-            for key in ("history_f", "wall_history_f"):
-                contacts[key][:, FT_X:U_Z + 1] = 0.0
-        n = positions.shape[0]
-        # every primary moves towards the wall at V_n, and along it at V_t
-        direction = -self.normal_speed * np.asarray(self.wall.normal)
-        if self.tangential_speed:
-            direction = direction + self.tangential_speed * self.tangent
-        velocities = np.tile(direction, (n, 1)) + 0.0  # no -0.0
-        # the box around the release point; an oblique impact's is open on the side it slides to (+x),
-        # so that sliding along the wall never leaves it, however long the run (or its extension)
-        hw = settings.domain_half_width
-        self.domain = (DomainBox((-hw, -hw, 0.0), (math.inf, hw, settings.domain_height)) if self.tangential_speed
-                       else DomainBox.around((0.0, 0.0), hw, settings.domain_height))
-        mixed = {} if self.mixture is None else {"species": agglomerate.species, "cross_pair": self.mixture.cross}
-        self.sim = Simulation(
-            positions, agglomerate.radii, velocities, self.materials if mixed else self.materials[0],
-            angular_velocities=np.zeros((n, 3)), wall=[self.wall], gravity=True, dt=self.dt, model=self.model,
-            contacts=contacts, domain=self.domain, threads=settings.threads, **mixed)
         bonds = self.sim.bonds()
         tracker = ImpactTracker(settings.velocity, normal_speed=self.normal_speed,
                                 tangent=self.tangent if self.tangential_speed else None,
