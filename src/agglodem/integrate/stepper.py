@@ -10,6 +10,8 @@ One step:
      updates its own history row, with half-step velocities (docs/model.md#damping);
   4. gather and kick (prange over particles): sum the pair terms in the fixed order
      of the CSR index, add the wall terms and body forces, v += dt/2 a.
+Within a run of steps, 4 and the next step's 1 are one parallel loop (`gather_kick_drift`):
+each particle still gets the same operations in the same order.
 Pair and wall contacts run the one contact-model composition, physics/contact/compose.py.
 No atomics and a fixed summation order: results do not depend on the thread count.
 All quantities SI.
@@ -96,14 +98,31 @@ class Domain(NamedTuple):
     hi_z: float
 
 
-@njit(**PJIT)
-def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, half_skin,
-               domain, step, exit_step, exit_velocity):
-    """First half kick and drift, and exits from the domain; True when the neighbour list must be rebuilt.
+@njit(**INLINE)
+def _kick_drift_particle(i, positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, domain,
+                         step, exit_step, exit_velocity):
+    """First half kick and drift of active particle i, and its exit from the domain.
 
-    A particle outside the domain after its drift is taken out of the force loop
-    and its exit (step number `step`, velocity) recorded (docs/model.md#impact-runs): every step, so
-    that an exit is recorded at its step whatever the skin.
+    Returns its displacement since the last build [m] (x, y, z).
+    """
+    h = 0.5 * dt
+    for d in range(3):
+        velocities[i, d] += h * acc[i, d]
+        omegas[i, d] += h * ang_acc[i, d]
+        positions[i, d] += dt * velocities[i, d]
+    x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
+    if domain.enabled and (x < domain.lo_x or x > domain.hi_x or y < domain.lo_y or y > domain.hi_y
+                           or z < domain.lo_z or z > domain.hi_z):
+        active[i] = False
+        exit_step[i] = step
+        for d in range(3):
+            exit_velocity[i, d] = velocities[i, d]
+    return x - ref_positions[i, 0], y - ref_positions[i, 1], z - ref_positions[i, 2]
+
+
+@njit(**PJIT)  # parallel like its callers: it calls the prange `_farthest_from` (see `_jit.JIT_UNCACHED`)
+def _list_is_stale(positions, ref_positions, active, half_skin, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z):
+    """True when the displacements, whose bounding box is lo..hi [m], may have closed a pair by more than the skin.
 
     Pair distances change only by relative motion: if every displacement d_i since
     the build lies within skin/2 of one common vector c, no pair has closed by more
@@ -113,33 +132,6 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     above; only when that bound exceeds skin/2 is max |d_i - c| itself measured
     (at most sqrt(3) x smaller: ~25 % fewer rebuilds in the benchmark impacts).
     """
-    n = positions.shape[0]
-    h = 0.5 * dt
-    lo_x = lo_y = lo_z = np.inf
-    hi_x = hi_y = hi_z = -np.inf
-    for i in prange(n):
-        if not active[i]:
-            continue
-        for d in range(3):
-            velocities[i, d] += h * acc[i, d]
-            omegas[i, d] += h * ang_acc[i, d]
-            positions[i, d] += dt * velocities[i, d]
-        x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
-        sx = x - ref_positions[i, 0]
-        sy = y - ref_positions[i, 1]
-        sz = z - ref_positions[i, 2]
-        lo_x = min(lo_x, sx)
-        lo_y = min(lo_y, sy)
-        lo_z = min(lo_z, sz)
-        hi_x = max(hi_x, sx)
-        hi_y = max(hi_y, sy)
-        hi_z = max(hi_z, sz)
-        if domain.enabled and (x < domain.lo_x or x > domain.hi_x or y < domain.lo_y or y > domain.hi_y
-                               or z < domain.lo_z or z > domain.hi_z):
-            active[i] = False
-            exit_step[i] = step
-            for d in range(3):
-                exit_velocity[i, d] = velocities[i, d]
     if hi_x < lo_x:
         return False  # no active particle
     ex, ey, ez = hi_x - lo_x, hi_y - lo_y, hi_z - lo_z
@@ -148,6 +140,31 @@ def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_position
     # the bound failed: measure max |d_i - c| itself
     return _farthest_from(positions, ref_positions, active, 0.5 * (lo_x + hi_x), 0.5 * (lo_y + hi_y),
                           0.5 * (lo_z + hi_z)) > half_skin * half_skin
+
+
+@njit(**PJIT)
+def kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, half_skin,
+               domain, step, exit_step, exit_velocity):
+    """First half kick and drift, and exits from the domain; True when the neighbour list must be rebuilt.
+
+    A particle outside the domain after its drift is taken out of the force loop
+    and its exit (step number `step`, velocity) recorded (docs/model.md#impact-runs): every step, so
+    that an exit is recorded at its step whatever the skin. The rebuild test: `_list_is_stale`.
+    """
+    lo_x = lo_y = lo_z = np.inf
+    hi_x = hi_y = hi_z = -np.inf
+    for i in prange(positions.shape[0]):
+        if not active[i]:
+            continue
+        sx, sy, sz = _kick_drift_particle(i, positions, velocities, omegas, acc, ang_acc, active, ref_positions,
+                                          dt, domain, step, exit_step, exit_velocity)
+        lo_x = min(lo_x, sx)
+        lo_y = min(lo_y, sy)
+        lo_z = min(lo_z, sz)
+        hi_x = max(hi_x, sx)
+        hi_y = max(hi_y, sy)
+        hi_z = max(hi_z, sz)
+    return _list_is_stale(positions, ref_positions, active, half_skin, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z)
 
 
 @njit(**PJIT)
@@ -423,6 +440,85 @@ def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i,
             _wall_terms(stage, rows, m, wall_terms)
 
 
+@njit(**INLINE)
+def _gather_particle(i, positions, velocities, omegas, acc, ang_acc, masses, inertias, active, csr_start,
+                     csr_entries, terms, wall_terms, wall_force, h, body, second_kick):
+    """Particle i's force and torque summed, its accelerations and, with `second_kick`, its second half kick.
+
+    Returns 1 when its state is not finite, else 0.
+    """
+    n = positions.shape[0]
+    wall_force[i, 0] = 0.0
+    wall_force[i, 1] = 0.0
+    wall_force[i, 2] = 0.0
+    if not active[i]:
+        return 0
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+    for k in range(csr_start[i], csr_start[i + 1]):
+        e = csr_entries[k]
+        first = e >= 0
+        p = e if first else -e - 1
+        sign = 1.0 if first else -1.0
+        t = TORQUE_I if first else TORQUE_J
+        fx += sign * terms[p, FORCE]
+        fy += sign * terms[p, FORCE + 1]
+        fz += sign * terms[p, FORCE + 2]
+        mx += terms[p, t]
+        my += terms[p, t + 1]
+        mz += terms[p, t + 2]
+    n_walls = wall_terms.shape[0] // n
+    for w in range(n_walls):
+        row = w * n + i
+        if wall_terms[row, WALL_TOUCHED] != 0.0:
+            wx, wy, wz = wall_terms[row, WALL_FORCE], wall_terms[row, WALL_FORCE + 1], wall_terms[row, WALL_FORCE + 2]
+            fx += wx
+            fy += wy
+            fz += wz
+            wall_force[i, 0] -= wx
+            wall_force[i, 1] -= wy
+            wall_force[i, 2] -= wz
+            mx += wall_terms[row, WALL_TORQUE]
+            my += wall_terms[row, WALL_TORQUE + 1]
+            mz += wall_terms[row, WALL_TORQUE + 2]
+    m = masses[i]
+    ax = fx / m + body.gx
+    ay = fy / m + body.gy
+    az = fz / m + body.gz
+    if body.centripetal != 0.0:
+        rx = positions[i, 0] - body.cx
+        ry = positions[i, 1] - body.cy
+        rz = positions[i, 2] - body.cz
+        r = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if r > 0.0:
+            ax -= body.centripetal * rx / r
+            ay -= body.centripetal * ry / r
+            az -= body.centripetal * rz / r
+    if body.drag_rate != 0.0:
+        ax -= body.drag_rate * velocities[i, 0]
+        ay -= body.drag_rate * velocities[i, 1]
+        az -= body.drag_rate * velocities[i, 2]
+    inv_i = 1.0 / inertias[i]
+    acc[i, 0] = ax
+    acc[i, 1] = ay
+    acc[i, 2] = az
+    ang_acc[i, 0] = mx * inv_i
+    ang_acc[i, 1] = my * inv_i
+    ang_acc[i, 2] = mz * inv_i
+    if second_kick:
+        for d in range(3):
+            velocities[i, d] += h * acc[i, d]
+            omegas[i, d] += h * ang_acc[i, d]
+    total = 0.0
+    for d in range(3):
+        total += positions[i, d] + velocities[i, d] + omegas[i, d] + acc[i, d] + ang_acc[i, d]
+    return 0 if math.isfinite(total) else 1
+
+
 @njit(**PJIT)
 def gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
                 csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, second_kick):
@@ -433,81 +529,44 @@ def gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, a
     Returns the number of particles whose state became non-finite.
     `second_kick` False evaluates accelerations only (start of a stage).
     """
-    n = positions.shape[0]
     h = 0.5 * dt
     bad = 0
-    for i in prange(n):
-        wall_force[i, 0] = 0.0
-        wall_force[i, 1] = 0.0
-        wall_force[i, 2] = 0.0
+    for i in prange(positions.shape[0]):
+        bad += _gather_particle(i, positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                                csr_start, csr_entries, terms, wall_terms, wall_force, h, body, second_kick)
+    return bad
+
+
+@njit(**PJIT)
+def gather_kick_drift(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                      csr_start, csr_entries, terms, wall_terms, wall_force, dt, body,
+                      ref_positions, half_skin, domain, next_step, exit_step, exit_velocity):
+    """`gather_kick` of one step and `kick_drift` of the next (step number `next_step`) in one pass.
+
+    One parallel region a step fewer: on two threads `kick_drift` alone took 2-3x its one-thread
+    time, the cost of starting a region (docs/performance.md, "Session 14"). Each particle gets the same operations in the same order as
+    in the two kernels, so results are the same bits. Returns (number of particles whose
+    state became non-finite, whether the neighbour list must be rebuilt); when that number is
+    not 0 the finite particles have already made the next step's first half kick and drift.
+    """
+    h = 0.5 * dt
+    bad = 0
+    lo_x = lo_y = lo_z = np.inf
+    hi_x = hi_y = hi_z = -np.inf
+    for i in prange(positions.shape[0]):
+        bad += _gather_particle(i, positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                                csr_start, csr_entries, terms, wall_terms, wall_force, h, body, True)
         if not active[i]:
             continue
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        for k in range(csr_start[i], csr_start[i + 1]):
-            e = csr_entries[k]
-            first = e >= 0
-            p = e if first else -e - 1
-            sign = 1.0 if first else -1.0
-            t = TORQUE_I if first else TORQUE_J
-            fx += sign * terms[p, FORCE]
-            fy += sign * terms[p, FORCE + 1]
-            fz += sign * terms[p, FORCE + 2]
-            mx += terms[p, t]
-            my += terms[p, t + 1]
-            mz += terms[p, t + 2]
-        n_walls = wall_terms.shape[0] // n
-        for w in range(n_walls):
-            row = w * n + i
-            if wall_terms[row, WALL_TOUCHED] != 0.0:
-                wx, wy, wz = wall_terms[row, WALL_FORCE], wall_terms[row, WALL_FORCE + 1], wall_terms[row, WALL_FORCE + 2]
-                fx += wx
-                fy += wy
-                fz += wz
-                wall_force[i, 0] -= wx
-                wall_force[i, 1] -= wy
-                wall_force[i, 2] -= wz
-                mx += wall_terms[row, WALL_TORQUE]
-                my += wall_terms[row, WALL_TORQUE + 1]
-                mz += wall_terms[row, WALL_TORQUE + 2]
-        m = masses[i]
-        ax = fx / m + body.gx
-        ay = fy / m + body.gy
-        az = fz / m + body.gz
-        if body.centripetal != 0.0:
-            rx = positions[i, 0] - body.cx
-            ry = positions[i, 1] - body.cy
-            rz = positions[i, 2] - body.cz
-            r = math.sqrt(rx * rx + ry * ry + rz * rz)
-            if r > 0.0:
-                ax -= body.centripetal * rx / r
-                ay -= body.centripetal * ry / r
-                az -= body.centripetal * rz / r
-        if body.drag_rate != 0.0:
-            ax -= body.drag_rate * velocities[i, 0]
-            ay -= body.drag_rate * velocities[i, 1]
-            az -= body.drag_rate * velocities[i, 2]
-        inv_i = 1.0 / inertias[i]
-        acc[i, 0] = ax
-        acc[i, 1] = ay
-        acc[i, 2] = az
-        ang_acc[i, 0] = mx * inv_i
-        ang_acc[i, 1] = my * inv_i
-        ang_acc[i, 2] = mz * inv_i
-        if second_kick:
-            for d in range(3):
-                velocities[i, d] += h * acc[i, d]
-                omegas[i, d] += h * ang_acc[i, d]
-        total = 0.0
-        for d in range(3):
-            total += positions[i, d] + velocities[i, d] + omegas[i, d] + acc[i, d] + ang_acc[i, d]
-        if not math.isfinite(total):
-            bad += 1
-    return bad
+        sx, sy, sz = _kick_drift_particle(i, positions, velocities, omegas, acc, ang_acc, active, ref_positions,
+                                          dt, domain, next_step, exit_step, exit_velocity)
+        lo_x = min(lo_x, sx)
+        lo_y = min(lo_y, sy)
+        lo_z = min(lo_z, sz)
+        hi_x = max(hi_x, sx)
+        hi_y = max(hi_y, sy)
+        hi_z = max(hi_z, sz)
+    return bad, _list_is_stale(positions, ref_positions, active, half_skin, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z)
 
 
 @njit(**JIT_UNCACHED)
@@ -550,9 +609,11 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
     wall_terms = np.zeros((walls.point.shape[0] * positions.shape[0], N_WALL_TERMS))
     n_rebuilds = 0
     dropped = 0
+    if n_steps <= 0:
+        return (STATUS_DONE, 0, 0, pair_i, pair_j, hf, hi, csr_start, csr_entries, n_rebuilds, dropped)
+    stale = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin,
+                       domain, step + 1, exit_step, exit_velocity)
     for k in range(n_steps):
-        stale = kick_drift(positions, velocities, omegas, acc, ang_acc, active, ref_positions, dt, 0.5 * skin,
-                           domain, step + k + 1, exit_step, exit_velocity)
         if stale:
             pair_i, pair_j, hf, hi, csr_start, csr_entries, d = rebuild(
                 positions, radii, active, ref_positions, skin, pair_i, pair_j, hf, hi
@@ -563,8 +624,14 @@ def advance(n_steps, step, dt, positions, velocities, omegas, acc, ang_acc, radi
                 terms = _term_table(pair_i.shape[0])
         contact_forces(positions, velocities, omegas, radii, masses, active, pair_i, pair_j, hf, hi, terms,
                        walls, wall_hf, wall_hi, wall_terms, dt, table, flags, consts)
-        bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
-                          csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, True)
+        if k == n_steps - 1:
+            bad = gather_kick(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                              csr_start, csr_entries, terms, wall_terms, wall_force, dt, body, True)
+        else:  # this step's second kick and the next step's first kick and drift
+            bad, stale = gather_kick_drift(positions, velocities, omegas, acc, ang_acc, masses, inertias, active,
+                                           csr_start, csr_entries, terms, wall_terms, wall_force, dt, body,
+                                           ref_positions, 0.5 * skin, domain, step + k + 2, exit_step,
+                                           exit_velocity)
         if bad > 0:
             return (STATUS_NON_FINITE, k + 1, bad, pair_i, pair_j, hf, hi, csr_start, csr_entries,
                     n_rebuilds, dropped)

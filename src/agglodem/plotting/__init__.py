@@ -2,6 +2,8 @@
 
 `plot_run(run_dir, times=None)` redraws run_dir/figures/ from the files of a finished (or
 running) impact: the time series, the final fragments and the force network of each snapshot.
+`agglodem.plotting.paper` draws across snapshots and runs: one multi-panel force-network
+figure per run, fragment velocities at one time (paper Figs 3, 4, 6, 9, 10, 11).
 Plotting only reads run files; it never imports the engine.
 """
 

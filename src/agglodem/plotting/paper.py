@@ -1,0 +1,343 @@
+"""Figures drawn across the snapshots of a run, or across runs, the way the paper shows them.
+
+`force_network_panels_figure(run_dir, times, kinds)`: one figure of several snapshots of one run
+(paper Figs 3, 4 and 9): one row of panels per time, one column per kind, every panel on the
+same axes (same x range, same height span, same µm per inch) and every panel of a kind on one
+colour scale. The kinds:
+
+  "load"         each particle of the centre slice coloured by its contact load, the sum over
+                 its particle–particle contacts of the magnitude of the contact force,
+                 sum_j sqrt(P_ij^2 + |T_ij|^2) [N] (P the elastic normal force, T the
+                 tangential force; damping and the wall contact are not in it; log scale).
+                 Not the net force: a particle at rest in a compressed packing has a net
+                 force near 0 however hard it is squeezed, while its load shows the squeeze
+                 (the paper's "force on the constituent particles" rising after an impact).
+  "net"          each particle coloured by the magnitude of its net contact force |sum_j F_ij|
+                 [N], the wall contact included (log scale): what moves it.
+  "tensile"      bonds with P < 0 as lines, darker and wider with |P| [nN].
+  "compressive"  bonds with P > 0, the same way.
+
+The slice is the one of the run figures (`plotting/run.py`): centres with |y - y_c| <= 2 R,
+y_c from the first snapshot. Where the agglomerate has risen off the wall (a rebound drawn
+hundreds of µs later), a panel's window keeps its height span and starts just under the body,
+and its title says so, so that every panel keeps the scale of the first.
+
+`fragment_velocity_figure(runs, time, vertical=False)`: each fragment of each run at one time
+after contact as a point, fragment fraction n_f / N (log) against its speed |v_f| / V or its
+vertical velocity v_z,f / V, v_f the fragment's mass-weighted mean velocity (paper Figs 10, 11).
+Fragments are the bonded clusters of the snapshot (`fragment_id`); particles that left the domain
+are left out and counted in the legend.
+
+`vertical_velocity_figure(run_dir)`: the normalised vertical velocity of all particles,
+v_z / V, against time after the first contact (paper Fig. 6).
+
+`fragments_and_time_series(run_dir)`: the run figures `fragments.png` (of the last snapshot)
+and `timeseries.png` (log time) of `plotting/run.py`, for paper Figs 8 and 12 (a) and (b)-(e).
+`save_figure(fig, path)` writes a PNG atomically.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import LogNorm, Normalize
+from matplotlib.figure import Figure
+
+from agglodem.errors import InputError
+
+from .run import (COMPRESSIVE_CMAP, FORCE_DECADES, M_TO_UM, N_TO_NN, TENSILE_CMAP, _bond_lines, _contact_time,
+                  _count, _dark_cmap, _discs, _force_cmap, _format_us, _read_snapshot, _run_label, _save,
+                  fragments_figure, mean_coordination, network_slice, read_run, select_snapshots, slice_centre,
+                  timeseries_figure)
+
+#: The panel kinds of `force_network_panels_figure`, in the order they are drawn.
+KINDS = ("load", "net", "tensile", "compressive")
+
+_KIND_TITLE = {"load": "contact load Σ|F_ij|", "net": "net contact force |ΣF_ij|",
+               "tensile": "tensile bond force", "compressive": "compressive bond force"}
+
+
+def contact_load(arrays):
+    """(N,) sum over each particle's bonds of the contact-force magnitude sqrt(P^2 + |T|^2) [N]."""
+    n = np.asarray(arrays["radii"]).size
+    bond_i = np.asarray(arrays["bond_i"], dtype=np.int64)
+    bond_j = np.asarray(arrays["bond_j"], dtype=np.int64)
+    p = np.asarray(arrays["bond_normal_force"], dtype=np.float64)
+    t = np.asarray(arrays.get("bond_tangential_force", np.zeros((p.size, 3))), dtype=np.float64).reshape(p.size, -1)
+    magnitude = np.sqrt(p * p + np.einsum("ij,ij->i", t, t))
+    return np.bincount(bond_i, magnitude, minlength=n) + np.bincount(bond_j, magnitude, minlength=n)
+
+
+def _particle_values(arrays, kind):
+    return contact_load(arrays) if kind == "load" else np.asarray(arrays["contact_force"], dtype=np.float64)
+
+
+def _log_scale(values):
+    """(vmin, vmax) [N] of one log colour scale over arrays of nonnegative values."""
+    values = np.concatenate([np.ravel(v) for v in values] or [np.zeros(0)])
+    positive = values[values > 0]
+    if positive.size == 0:
+        return 1e-12, 1.0
+    top = float(positive.max())
+    bottom = max(float(positive.min()), top * 10**-FORCE_DECADES)
+    return (bottom if bottom < top else top / 10), top
+
+
+def _windows(snapshots, slices):
+    """Shared x limits [µm], the height span [µm] and each panel's z limits [µm]."""
+    boxes = []
+    for snap, sl in zip(snapshots, slices):
+        pos = np.asarray(snap.arrays["positions"], dtype=np.float64)[sl.particles] * M_TO_UM
+        r = np.asarray(snap.arrays["radii"], dtype=np.float64)[sl.particles] * M_TO_UM
+        if pos.size == 0:
+            boxes.append(None)
+            continue
+        boxes.append((float(np.min(pos[:, 0] - r)), float(np.max(pos[:, 0] + r)),
+                      float(np.min(pos[:, 2] - r)), float(np.max(pos[:, 2] + r)), float(np.max(r))))
+    known = [b for b in boxes if b is not None]
+    if not known:
+        raise InputError("no particle of the centre slice in any chosen snapshot: nothing to draw")
+    r_max = max(b[4] for b in known)
+    pad = 0.05 * max(max(b[1] for b in known) - min(b[0] for b in known), 4 * r_max)
+    x = (min(b[0] for b in known) - pad, max(b[1] for b in known) + pad)
+    # the span that holds the first panel's body from the wall up (the impact's frame), or the
+    # tallest body seen, whichever is larger
+    first = known[0]
+    span = max(first[3] + pad + 0.6 * r_max, max(b[3] - b[2] for b in known) + 2 * pad)
+    z = []
+    for b in boxes:
+        lo = -0.6 * r_max
+        if b is not None and b[3] + pad > lo + span:  # risen out of the window: start it under the body
+            lo = b[2] - pad
+        z.append((lo, lo + span))
+    return x, span, z
+
+
+def force_network_panels_figure(run_dir, times, kinds=("load",), *, columns=None, title=None):
+    """Paper Figs 3, 4, 9: the centre slice of run `run_dir` at the snapshots nearest to `times`.
+
+    times: times after first contact [s]; kinds: a subset of `KINDS` (one column each; with
+    one kind the panels fill a grid of `columns` columns, default up to 3). Returns the Figure.
+    """
+    kinds = tuple(kinds)
+    bad = [k for k in kinds if k not in KINDS]
+    if bad or not kinds:
+        raise InputError(f"force-network panel kinds must be among {', '.join(KINDS)}; got {list(kinds)}")
+    run = read_run(run_dir)
+    loaded = [_read_snapshot(index, path) for index, path in run.snapshots]
+    if not loaded:
+        raise InputError(f"{run.folder} has no snapshots/snapshot_NNNN.h5 to draw")
+    everything = [s for s, _ in loaded]
+    picked = [everything[k] for k in select_snapshots([s.time_after_contact for s in everything], times)]
+    first = everything[0].arrays
+    centre = slice_centre(first["positions"], first["radii"], first.get("active"))
+    slices = [network_slice(s.arrays, centre) for s in picked]
+    x_lim, span, z_lims = _windows(picked, slices)
+
+    particle_kinds = [k for k in kinds if k in ("load", "net")]
+    scales = {k: _log_scale([_particle_values(s.arrays, k)[sl.particles] for s, sl in zip(picked, slices)])
+              for k in particle_kinds}
+    for kind, sign, attr in (("tensile", -1.0, "tensile_bonds"), ("compressive", 1.0, "compressive_bonds")):
+        if kind in kinds:
+            tops = [float(np.max(sign * np.asarray(s.arrays["bond_normal_force"])[getattr(sl, attr)], initial=0.0))
+                    for s, sl in zip(picked, slices)]
+            scales[kind] = max(tops) or 1e-9
+
+    n = len(picked)
+    if len(kinds) == 1:
+        n_cols = columns or min(n, 3)
+        n_rows = math.ceil(n / n_cols)
+        cells = [(k // n_cols, k % n_cols, kinds[0]) for k in range(n)]
+    else:
+        n_rows, n_cols = n, len(kinds)
+        cells = [(row, col, kind) for row in range(n) for col, kind in enumerate(kinds)]
+    width = x_lim[1] - x_lim[0]
+    panel_w = 3.4
+    panel_h = min(max(panel_w * span / width, 1.6), 9.0)
+    fig = Figure(figsize=(panel_w * n_cols + 0.6, panel_h * n_rows + 2.2), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(n_rows, n_cols, squeeze=False))
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    for k, (row, col, kind) in enumerate(cells):
+        ax = axes[row, col]
+        snap_k = k if len(kinds) == 1 else row
+        snap, sl = picked[snap_k], slices[snap_k]
+        _panel(ax, snap, sl, kind, scales[kind], x_lim, z_lims[snap_k])
+        raised = z_lims[snap_k][0] > 0
+        head = f"({letters[k]}) {_format_us(snap.time_after_contact)}, Z = {mean_coordination(snap.arrays):.2f}"
+        if len(kinds) > 1 and row == 0:
+            head = f"{_KIND_TITLE[kind]}\n{head}"
+        ax.set_title(head + ("\nwindow raised off the wall" if raised else ""), fontsize=9)
+        if col == 0:
+            ax.set_ylabel("z [µm]")
+        if row == n_rows - 1 or (len(kinds) == 1 and k + n_cols >= n):
+            ax.set_xlabel("x [µm]")
+    for k in range(len(cells), n_rows * n_cols):
+        axes.flat[k].set_visible(False)
+    _colour_bars(fig, axes, kinds, scales)
+    thickness = 4.0 * float(np.mean(first["radii"])) * M_TO_UM
+    fig.suptitle((title or _run_label(run)) + f"\ncentre slice |y − y_c| ≤ {thickness / 2:.2g} µm (two primary "
+                 "diameters thick); every panel the same scale; Z: mean coordination number 2B/N", fontsize=10)
+    return fig
+
+
+def _panel(ax, snap, sl, kind, scale, x_lim, z_lim):
+    a = snap.arrays
+    positions = np.asarray(a["positions"], dtype=np.float64) * M_TO_UM
+    radii = np.asarray(a["radii"], dtype=np.float64) * M_TO_UM
+    members = sl.particles
+    x, z, r = positions[members, 0], positions[members, 2], radii[members]
+    if z_lim[0] <= 0:
+        ax.axhspan(-1e9, 0.0, facecolor="0.85", edgecolor="0.6", hatch="///", lw=0.0, zorder=0)
+        ax.axhline(0.0, color="0.3", lw=1.0, zorder=1)
+    if kind in ("load", "net"):
+        values = _particle_values(a, kind)[members]
+        vmin, vmax = scale
+        order = np.argsort(values)
+        shown = np.where(values[order] > 0, np.clip(values[order], vmin, vmax), vmin * 1e-3)
+        _discs(ax, x[order], z[order], r[order], array=shown, cmap=_force_cmap(), norm=LogNorm(vmin, vmax),
+               edge="0.35", lw=0.15)
+    else:
+        bonds = sl.tensile_bonds if kind == "tensile" else sl.compressive_bonds
+        sign = -1.0 if kind == "tensile" else 1.0
+        pale = np.tile(np.array([[0.93, 0.93, 0.93, 1.0]]), (members.size, 1))
+        _discs(ax, x, z, r, pale, edge=(0.82, 0.82, 0.82, 1.0), lw=0.3, zorder=2)
+        bond_i = np.asarray(a["bond_i"], dtype=np.int64)[bonds]
+        bond_j = np.asarray(a["bond_j"], dtype=np.int64)[bonds]
+        segments = np.stack([positions[bond_i][:, [0, 2]], positions[bond_j][:, [0, 2]]], axis=1)
+        force = sign * np.asarray(a["bond_normal_force"], dtype=np.float64)[bonds]
+        _bond_lines(ax, segments, force, scale, _dark_cmap(TENSILE_CMAP if kind == "tensile" else COMPRESSIVE_CMAP))
+    ax.set_xlim(*x_lim)
+    ax.set_ylim(*z_lim)
+    ax.set_aspect("equal", adjustable="box")
+    ax.tick_params(labelsize=8)
+
+
+def _colour_bars(fig, axes, kinds, scales):
+    for col, kind in enumerate(kinds):
+        ax = axes[:, col] if len(kinds) > 1 else axes
+        if kind in ("load", "net"):
+            vmin, vmax = scales[kind]
+            mappable = ScalarMappable(LogNorm(vmin, vmax), _force_cmap())
+            what = ("contact load Σ_j |F_ij| of the particle [N] (P and T, particle contacts)" if kind == "load"
+                    else "net contact force |Σ_j F_ij| on the particle [N] (wall included)")
+            bar = fig.colorbar(mappable, ax=ax, location="bottom", extend="min", shrink=0.8, aspect=40)
+            bar.set_label(f"{what}; log; grey: none", fontsize=8)
+        else:
+            top = scales[kind]
+            cmap = _dark_cmap(TENSILE_CMAP if kind == "tensile" else COMPRESSIVE_CMAP)
+            bar = fig.colorbar(ScalarMappable(Normalize(0.0, top * N_TO_NN), cmap), ax=ax, location="bottom",
+                               shrink=0.8, aspect=40)
+            bar.set_label(f"{kind} bond normal force |P| [nN]", fontsize=8)
+        bar.ax.tick_params(labelsize=8)
+
+
+# --- fragments at one time -----------------------------------------------------------------------
+
+
+def fragment_velocities(arrays):
+    """Fragments of one snapshot: (sizes (F,), mass-weighted mean velocities (F, 3) [m/s], n_left).
+
+    Mass is taken as radius cubed (one density); particles that left the domain are left out
+    and counted in n_left.
+    """
+    active = np.asarray(arrays.get("active", np.ones(np.asarray(arrays["radii"]).size, dtype=bool)), dtype=bool)
+    labels = np.asarray(arrays["fragment_id"], dtype=np.int64)[active]
+    mass = np.asarray(arrays["radii"], dtype=np.float64)[active] ** 3
+    velocity = np.asarray(arrays["velocities"], dtype=np.float64)[active]
+    if labels.size == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 3)), int(np.count_nonzero(~active))
+    _, labels = np.unique(labels, return_inverse=True)
+    sizes = np.bincount(labels)
+    total = np.bincount(labels, mass)
+    mean = np.column_stack([np.bincount(labels, mass * velocity[:, d]) / total for d in range(3)])
+    return sizes, mean, int(np.count_nonzero(~active))
+
+
+def _snapshot_at(run_dir, time):
+    run = read_run(run_dir)
+    loaded = [_read_snapshot(index, path)[0] for index, path in run.snapshots]
+    if not loaded:
+        raise InputError(f"{run.folder} has no snapshots/snapshot_NNNN.h5")
+    k = select_snapshots([s.time_after_contact for s in loaded], [time])[0]
+    snap = loaded[k]
+    if not math.isclose(snap.time_after_contact, time, rel_tol=0.02, abs_tol=0.5e-6):
+        raise InputError(f"{run.folder} has no snapshot near {_format_us(time)} after contact (nearest: "
+                         f"{_format_us(snap.time_after_contact)}); run it with that time in snapshot_times")
+    return run, snap
+
+
+def fragment_velocity_figure(runs, time, *, vertical=False, legend_title=None):
+    """Paper Figs 10 (vertical False: |v_f| / V) and 11 (True: v_z,f / V) at `time` after contact [s].
+
+    runs: [(run folder, legend label)]. Returns the Figure.
+    """
+    fig = Figure(figsize=(7.5, 5.2), layout="constrained")
+    ax = fig.subplots()
+    markers = "osD^vP*X"
+    for k, (run_dir, label) in enumerate(runs):
+        run, snap = _snapshot_at(run_dir, time)
+        velocity_scale = float(run.summary.get("velocity_m_s") or math.nan)
+        sizes, velocity, n_left = fragment_velocities(snap.arrays)
+        n = np.asarray(snap.arrays["radii"]).size
+        y = velocity[:, 2] / velocity_scale if vertical else np.linalg.norm(velocity, axis=1) / velocity_scale
+        note = f"{_count(sizes.size, 'fragment')}" + (f", {n_left} left the domain" if n_left else "")
+        ax.scatter(sizes / n, y, s=22, marker=markers[k % len(markers)], alpha=0.7, lw=0.5,
+                   edgecolors="k", label=f"{label} ({note})", zorder=3)
+    ax.set_xscale("log")
+    ax.axhline(1.0 if not vertical else 0.0, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("fragment fraction $n_f / N$ [-]")
+    ax.set_ylabel("vertical velocity $v_{z,f} / V$ [-]" if vertical else "speed $|v_f| / V$ [-]")
+    ax.grid(True, color="0.9", lw=0.6)
+    ax.legend(title=legend_title, fontsize=8, title_fontsize=9, frameon=False, loc="best")
+    what = "vertical velocity" if vertical else "speed (all three components)"
+    ax.set_title(f"fragment {what} against size, {_format_us(time)} after first contact\n"
+                 "$v_f$: the fragment's mass-weighted mean velocity", fontsize=10)
+    return fig
+
+
+def vertical_velocity_figure(run_dir, *, log_time=False):
+    """Paper Fig. 6: mean vertical velocity of all particles over V against time after contact."""
+    run = read_run(run_dir)
+    if run.timeseries is None:
+        raise InputError(f"{run.folder} has no timeseries.h5")
+    c = run.timeseries.columns
+    contact = run.timeseries.attrs.get("contact_time_s", run.summary.get("first_contact_time_s"))
+    if contact is None:
+        raise InputError(f"{run.folder} records no first-contact time")
+    t = (np.asarray(c["time_s"], dtype=np.float64) - float(contact)) * 1e6
+    v = np.asarray(c["normalised_vertical_velocity"], dtype=np.float64)
+    keep = t > 0 if log_time else t >= 0
+    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(t[keep], v[keep], color="k", lw=1.0)
+    ax.axhline(0.0, color="0.6", lw=0.8, ls=":")
+    if log_time:
+        ax.set_xscale("log")
+    ax.set_xlabel("time after first wall contact [µs]" + (" (log scale)" if log_time else ""))
+    ax.set_ylabel("normalised vertical velocity $\\bar v_z / V$ [-]")
+    ax.grid(True, color="0.9", lw=0.6)
+    ax.set_title(_run_label(run), fontsize=10)
+    return fig
+
+
+def fragments_and_time_series(run_dir):
+    """Paper Figs 8 and 12: (the final fragments figure, the time-series figure on a log time axis)."""
+    run = read_run(run_dir)
+    loaded = [_read_snapshot(index, path) for index, path in run.snapshots]
+    if not loaded or run.timeseries is None:
+        raise InputError(f"{run.folder} needs snapshots and timeseries.h5 for these figures")
+    final = max((s for s, _ in loaded), key=lambda s: (s.time_after_contact, s.index))
+    label = _run_label(run)
+    return (fragments_figure(final, label),
+            timeseries_figure(run.timeseries, _contact_time(run, loaded[0][1]), label, log_time=True))
+
+
+def save_figure(fig, path):
+    """Write `fig` as a PNG at `path` (atomically)."""
+    _save(fig, path)
+
+
+__all__ = ["KINDS", "fragments_and_time_series", "save_figure", "contact_load", "force_network_panels_figure", "fragment_velocities", "fragment_velocity_figure",
+           "vertical_velocity_figure"]
