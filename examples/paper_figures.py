@@ -8,8 +8,9 @@ and its points' settings (orientation 0 of each grid point) are used, so every r
 impact of that study point: the same agglomerate, orientation, gap and time step. Figures 6, 8,
 9 and 12 are drawn from the study's point folders; Figures 3, 4, 10 and 11 need snapshots at
 the paper's own times, so they are run again here (in --output, resumable) with those snapshot
-times and a fixed end at the last of them (early stop off). A figure whose point or agglomerate
-is not there yet is skipped with a line saying so. Figures 5, 7 and 13 are the study's own
+times and a fixed end at the last of them (early stop off). An agglomerate the study has not
+prepared yet is prepared into its folder the way the study would (and then used by it); a
+figure drawn from a study point that has not finished is skipped with a line saying so. Figures 5, 7 and 13 are the study's own
 (`agglodem report`, docs/regime-map-steady/).
 """
 
@@ -45,6 +46,7 @@ def main():
                                          fragments_and_time_series, save_figure, vertical_velocity_figure)
     from agglodem.setups.impact import impact
     from agglodem.sweeps import load_study
+    from agglodem.sweeps.study_execution import prepare_agglomerate
     from agglodem.sweeps.study_folder import agglomerate_path, point_dir
 
     study_dir = Path(args.study_dir)
@@ -67,8 +69,8 @@ def main():
         p = study_point(gamma, velocity)
         agglomerate = agglomerate_path(study, study_dir, gamma)
         if not agglomerate.exists():
-            print(f"{name}: skipped, the study has not prepared gamma = {gamma:g} yet ({agglomerate})")
-            continue
+            print(f"{name}: preparing gamma = {gamma:g} as the study would ({agglomerate})")
+            prepare_agglomerate(study, study_dir, gamma)
         settings = study.impact_settings(p)
         settings.update(snapshot_times=times, early_stop=False, end_time=None,
                         max_time=max(times) + 0.5 * US, threads=args.threads)

@@ -319,3 +319,22 @@ def test_predict_refuses_a_folder_without_a_study_and_bad_values(tmp_path, tiny)
         predict(tmp_path, 1.0, 0.01)
     with pytest.raises(InputError, match="velocity must be a positive"):
         predict(tiny[1], -1.0, 0.01)
+
+
+def test_prepare_agglomerate_makes_the_agglomerate_the_study_run_made(tiny, tmp_path):
+    """A script's preparation ahead of the study (prepare_agglomerate) is the study's own: the same
+    arrays, bit for bit, from a folder with no cached packing; an existing file is kept."""
+    from agglodem.setups.agglomerate import load_agglomerate
+    from agglodem.sweeps.study_execution import prepare_agglomerate
+
+    study_file, out, _ = tiny
+    study = load_study(study_file)
+    path = prepare_agglomerate(study, tmp_path / "ahead", 1.0)
+    assert path == tmp_path / "ahead" / "agglomerates" / "gamma_1.h5"
+    mine, theirs = load_agglomerate(path), load_agglomerate(out / "agglomerates" / "gamma_1.h5")
+    for name in ("positions", "radii", "velocities", "angular_velocities"):
+        np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name))
+    for name in ("pair_i", "pair_j", "history_f", "history_i"):
+        np.testing.assert_array_equal(mine.contacts[name], theirs.contacts[name])
+    stamp = path.stat().st_mtime_ns
+    assert prepare_agglomerate(study, tmp_path / "ahead", 1.0) == path and path.stat().st_mtime_ns == stamp

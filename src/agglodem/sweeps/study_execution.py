@@ -70,6 +70,39 @@ def _file_digest(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def preparation_spec(study) -> dict:
+    """What the preparation tasks of `study` need, and "key": what its cached packing is valid for."""
+    spec = {"n_particles": study.agglomerate.n_particles, "diameter": study.agglomerate.diameter,
+            "seed": study.agglomerate.seed, "material": study.material, "model": study.model,
+            "settings": study.agglomerate.preparation, "threads": study.execution.threads_per_point,
+            "sizes": study.agglomerate.sizes.to_dict(), "mixture": study.agglomerate.mixture}
+    spec["key"] = {"n_particles": spec["n_particles"], "diameter": spec["diameter"], "seed": spec["seed"],
+                   "material": study.material.to_dict(), "model": study.model.to_dict(),
+                   "settings": study.agglomerate.preparation.to_dict(),
+                   # equal primaries keep the key they had before sizes could differ
+                   **({} if study.agglomerate.sizes.mono else {"sizes": spec["sizes"],
+                                                                 "size_file_digest": _file_digest(
+                                                                     spec["sizes"]["file"])}),
+                   # one material keeps the key it had before mixtures
+                   **({} if spec["mixture"] is None else {"mixture": spec["mixture"].to_dict()})}
+    return spec
+
+
+def prepare_agglomerate(study, output, surface_energy: float):
+    """Prepare the study's agglomerate of one gamma in its folder now, as a study run would (the
+    cached packing, then stages 3-5), and return its path; for a script that needs one before
+    the study has reached it. An existing file is kept."""
+    out = Path(output)
+    path = agglomerate_path(study, out, surface_energy)
+    if path.exists():
+        return path
+    (out / "agglomerates").mkdir(parents=True, exist_ok=True)
+    spec = preparation_spec(study)
+    _prepare_member(_prepare_packing(spec, str(out / "agglomerates" / "packing.pickle")), spec, surface_energy,
+                    str(path))
+    return path
+
+
 def _prepare_packing(spec: dict, cache: str):
     """Preparation stages 1-2 (the family's packing, docs/preparation.md), cached in `cache` for restarts."""
     import pickle
@@ -296,19 +329,7 @@ def _execute(study, out, todo, have, build, report, *, workers, scheduler, clien
         agglomerates = dict(have)
         if build:
             (out / "agglomerates").mkdir(exist_ok=True)
-            spec = {"n_particles": study.agglomerate.n_particles, "diameter": study.agglomerate.diameter,
-                    "seed": study.agglomerate.seed, "material": study.material, "model": study.model,
-                    "settings": study.agglomerate.preparation, "threads": study.execution.threads_per_point,
-                    "sizes": study.agglomerate.sizes.to_dict(), "mixture": study.agglomerate.mixture}
-            spec["key"] = {"n_particles": spec["n_particles"], "diameter": spec["diameter"], "seed": spec["seed"],
-                           "material": study.material.to_dict(), "model": study.model.to_dict(),
-                           "settings": study.agglomerate.preparation.to_dict(),
-                           # equal primaries keep the key they had before sizes could differ
-                           **({} if study.agglomerate.sizes.mono else {"sizes": spec["sizes"],
-                                                                         "size_file_digest": _file_digest(
-                                                                             spec["sizes"]["file"])}),
-                           # one material keeps the key it had before mixtures
-                           **({} if spec["mixture"] is None else {"mixture": spec["mixture"].to_dict()})}
+            spec = preparation_spec(study)
             echo(f"preparing {len(build)} agglomerate(s) of {study.agglomerate.n_particles} primaries "
                  f"(one packing, one gamma ramp each)")
             packing = client.submit(_prepare_packing, spec, str(out / "agglomerates" / "packing.pickle"),
