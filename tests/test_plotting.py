@@ -237,3 +237,20 @@ def test_the_largest_fragments_coordination_is_drawn_only_while_it_is_a_body():
     y = np.asarray(drawn.get_ydata(), dtype=float)
     body = largest >= MIN_BODY_PRIMARIES
     assert np.array_equal(y[body], coordination_largest[body]) and np.isnan(y[~body]).all()
+
+
+def test_the_regime_map_rings_each_point_the_cap_ended_unsettled(tmp_path):
+    import pandas as pd
+
+    from agglodem.plotting.study import StudyData, regime_map_figure
+
+    table = pd.read_csv(Path(__file__).parents[1] / "docs" / "regime-map" / "results.csv")
+    table = table[table["rotation"] == 0].head(6).copy()
+    table["settled"] = [True, False, True, False, False, True]
+    table.to_csv(tmp_path / "results.csv", index=False)
+    ax = regime_map_figure(StudyData(tmp_path)).axes[0]
+    rings = [c for c in ax.collections if len(c.get_facecolors()) == 0 or not c.get_facecolors()[:, 3].any()]
+    ringed = sorted(tuple(c.get_offsets()[0]) for c in rings if c.get_sizes()[0] > 100)
+    expected = sorted(zip(table["surface_energy_j_m2"][~table["settled"]], table["velocity_m_s"][~table["settled"]]))
+    assert ringed == [tuple(map(float, e)) for e in expected]
+    assert any("not settled" in t.get_text() for t in ax.get_legend().get_texts())

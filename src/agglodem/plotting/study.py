@@ -84,9 +84,9 @@ def _empty(ax, text):
     ax.set_yticks([])
 
 
-def _regime_legend(ax, regimes, **kwargs):
+def _regime_legend(ax, regimes, extra=(), **kwargs):
     handles = [Line2D([], [], ls="", marker=_style(r)[0], color=_style(r)[1], label=r, markersize=8)
-               for r in REGIME_STYLE if r in set(regimes)]
+               for r in REGIME_STYLE if r in set(regimes)] + list(extra)
     if handles:
         ax.legend(handles=handles, **kwargs)
 
@@ -271,7 +271,7 @@ def regime_map_figure(data):
     fig = Figure(figsize=(7.0, 5.0))
     ax = fig.add_subplot()
     cells = _cells(data.table)
-    regimes = []
+    regimes, capped = [], False
     for (g, v), rows in cells.items():
         counts = Counter(rows["regime"])
         regime, n = counts.most_common(1)[0]
@@ -280,6 +280,10 @@ def regime_map_figure(data):
         ax.scatter([g], [v], marker=marker, color=colour, s=80, zorder=3, edgecolors="black", linewidths=0.5)
         if n < len(rows):
             ax.annotate(f"{n}/{len(rows)}", (g, v), textcoords="offset points", xytext=(7, 6), fontsize=7)
+        if "settled" in rows and not rows["settled"].fillna(True).astype(bool).all():
+            capped = True  # reached the cap unsettled: its regime is that of its last state
+            ax.scatter([g], [v], marker="o", facecolors="none", edgecolors="black", s=260, linewidths=1.0,
+                       zorder=2)
     todo = data.unfinished()
     if todo:
         ax.scatter([g for g, _ in todo], [v for _, v in todo], marker="+", color="#bbbbbb", s=30, zorder=2,
@@ -293,7 +297,14 @@ def regime_map_figure(data):
     ax.set_ylabel("impact velocity V [m/s]")
     ax.set_title(f"Post-impact regimes (Fig. 1)\n{data.label()}", fontsize=10)
     ax.grid(True, which="major", alpha=0.3)
-    _regime_legend(ax, regimes, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    extra = []
+    if capped:
+        extra.append(Line2D([], [], ls="", marker="o", markerfacecolor="none", markeredgecolor="black",
+                            markersize=13, label="not settled: the cap\nended it (regime of\nits last state)"))
+    if todo:
+        extra.append(Line2D([], [], ls="", marker="+", color="#bbbbbb", markersize=8, label="not finished"))
+    _regime_legend(ax, regimes, extra=extra, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+                   frameon=False)
     fig.subplots_adjust(right=0.75)
     return fig
 
@@ -455,7 +466,8 @@ def _fragment_figure(data, fixed_column, preferred, series_column, value_column,
         return fig
     ncols = min(4, len(series))
     nrows = math.ceil(len(series) / ncols)
-    fig = Figure(figsize=(3.2 * ncols + 0.6, 2.6 * nrows + 1.0), layout="constrained")
+    # never narrower than the two title lines (one panel of 3.8 in clipped them)
+    fig = Figure(figsize=(max(3.2 * ncols + 0.6, 6.4), 2.6 * nrows + 1.2), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
     for k, ax in enumerate(axes.flat):
         if k >= len(series):
@@ -471,18 +483,18 @@ def _fragment_figure(data, fixed_column, preferred, series_column, value_column,
         if k % ncols == 0:
             ax.set_ylabel(ylabel)
         if k // ncols == nrows - 1 or k + ncols >= len(series):
-            ax.set_xlabel("fragment fraction (primaries / N)")
-    fig.suptitle(f"{title}, {fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run\n{data.label()}", fontsize=10)
+            ax.set_xlabel("fragment fraction $n_f / N$")
+    fig.suptitle(f"{title}\n{fixed_unit[0]} = {_g(fixed)} {fixed_unit[1]}, end of run · {data.label()}", fontsize=10)
     return fig
 
 
 def fragment_speed_figure(data):
-    return _fragment_figure(data, "surface_energy_j_m2", 0.02, "velocity_m_s", "speed_over_v", "|v| / V",
+    return _fragment_figure(data, "surface_energy_j_m2", 0.02, "velocity_m_s", "speed_over_v", "$|v_f| / V$",
                             "Fragment speed (Fig. 10)", ("γ", "J/m²"), ("V", "m/s"))
 
 
 def fragment_vertical_velocity_figure(data):
-    return _fragment_figure(data, "velocity_m_s", 1.0, "surface_energy_j_m2", "vz_over_v", "v_z / V",
+    return _fragment_figure(data, "velocity_m_s", 1.0, "surface_energy_j_m2", "vz_over_v", "$v_{z,f} / V$",
                             "Fragment vertical velocity (Fig. 11)", ("V", "m/s"), ("γ", "J/m²"))
 
 
