@@ -85,10 +85,10 @@ def main():
         save_figure(fig, figures / f"{name}.png")
         print(f"wrote {figures / (name + '.png')}")
 
-    if "fig3" in ran:
-        save(force_network_panels_figure(ran["fig3"], RERUNS["fig3"][2]), "fig3_force_network")
-    if "fig4" in ran:
-        save(force_network_panels_figure(ran["fig4"], RERUNS["fig4"][2]), "fig4_force_network")
+    for name in ("fig3", "fig4"):  # the net force shows the impact's wave, the load the squeeze it leaves
+        if name in ran:
+            save(force_network_panels_figure(ran[name], RERUNS[name][2], ("net", "load"), times_across=True),
+                 f"{name}_force_network")
     fig10 = [(ran[k], f"V = {RERUNS[k][1]:g} m/s") for k in ran if k.startswith("fig10")]
     if fig10:
         save(fragment_velocity_figure(fig10, 63 * US, legend_title="γ = 0.02 J/m²"), "fig10_fragment_speed")
@@ -107,7 +107,7 @@ def main():
         if name == "fig6":
             save(vertical_velocity_figure(folder), "fig6_vertical_velocity")
         elif name == "fig9":
-            save(force_network_panels_figure(folder, FIG9_TIMES, ("load", "tensile", "compressive")),
+            save(force_network_panels_figure(folder, FIG9_TIMES, ("net", "tensile", "compressive")),
                  "fig9_force_network")
         else:  # Figs 8 and 12: (a) the final fragments, (b)-(e) the time series
             fragments, series = fragments_and_time_series(folder)

@@ -46,8 +46,8 @@ def test_fragment_velocities_are_mass_weighted_means_over_active_members():
     np.testing.assert_allclose(velocity[1], [5.0, 0, 0])
 
 
-def test_every_panel_has_the_same_span_and_a_risen_body_gets_a_raised_window():
-    arrays = [_snapshot_arrays(), _snapshot_arrays(shift_z=40 * R)]
+def test_every_panel_has_the_same_size_and_a_risen_body_gets_a_window_around_it():
+    arrays = [_snapshot_arrays(), _snapshot_arrays(shift_z=40 * R), _snapshot_arrays(shift_z=0.1 * R)]
 
     class Snap:
         def __init__(self, a):
@@ -56,17 +56,19 @@ def test_every_panel_has_the_same_span_and_a_risen_body_gets_a_raised_window():
     snaps = [Snap(a) for a in arrays]
     centre = slice_centre(POSITIONS, np.full(len(POSITIONS), R))
     slices = [network_slice(a, centre) for a in arrays]
-    x, span, z = _windows(snaps, slices)
-    assert z[0][1] - z[0][0] == pytest.approx(span) and z[1][1] - z[1][0] == pytest.approx(span)
-    assert z[0][0] < 0  # the wall is in the first window
+    xs, zs, moved = _windows(snaps, slices)
+    assert len({round(x[1] - x[0], 9) for x in xs}) == 1 and len({round(z[1] - z[0], 9) for z in zs}) == 1
+    assert moved == [False, True, False]
+    assert zs[0][0] < 0 and zs[2] == zs[0] and xs[2] == xs[0]  # the wall at the foot of the home window
     bottom, top = 1e6 * 40 * R, 1e6 * 44 * R  # the risen slice particles' lowest and highest points [um]
-    assert 0 < z[1][0] <= bottom and z[1][1] >= top
+    assert zs[1][0] < bottom and zs[1][1] > top and zs[1][0] > 0
 
 
 def test_force_network_panels_draw_one_figure_per_run(tmp_path):
     run = _write_run(tmp_path / "run")
-    for kinds in (("load",), ("load", "tensile", "compressive"), ("net",)):
-        fig = force_network_panels_figure(run, [0.0, 1e-6, 5e-6], kinds)
+    for kinds, across in ((("load",), False), (("load", "tensile", "compressive"), False), (("net",), False),
+                          (("net", "load"), True)):
+        fig = force_network_panels_figure(run, [0.0, 1e-6, 5e-6], kinds, times_across=across)
         path = tmp_path / f"{'-'.join(kinds)}.png"
         save_figure(fig, path)
         assert _is_png(path)

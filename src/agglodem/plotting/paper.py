@@ -17,10 +17,12 @@ colour scale. The kinds:
   "tensile"      bonds with P < 0 as lines, darker and wider with |P| [nN].
   "compressive"  bonds with P > 0, the same way.
 
-The slice is the one of the run figures (`plotting/run.py`): centres with |y - y_c| <= 2 R,
-y_c from the first snapshot. Where the agglomerate has risen off the wall (a rebound drawn
-hundreds of µs later), a panel's window keeps its height span and starts just under the body,
-and its title says so, so that every panel keeps the scale of the first.
+The slice holds the centres with |y - y_c| <= 2 R (two primary diameters, as in the run
+figures of `plotting/run.py`), y_c the centre of volume of the active particles at each time, so
+that a body drifting sideways over milliseconds stays in its slice. Every panel has the same
+width and height in µm: the first panel's window, with the wall at its foot, unless a panel's
+particles do not fit in it (a rebound drawn hundreds of µs later), in which case that panel's
+window is centred on them and its title says so.
 
 `fragment_velocity_figure(runs, time, vertical=False)`: each fragment of each run at one time
 after contact as a point, fragment fraction n_f / N (log) against its speed |v_f| / V or its
@@ -86,40 +88,53 @@ def _log_scale(values):
 
 
 def _windows(snapshots, slices):
-    """Shared x limits [µm], the height span [µm] and each panel's z limits [µm]."""
+    """Each panel's (x limits, z limits) [µm]: one width and one height for all panels.
+
+    The window is the first panel's (the wall at its foot), except for a panel whose slice
+    particles do not fit in it (a rebound drawn hundreds of µs later, or a body that drifted
+    sideways): that one is centred on its particles, with the same width and height.
+    Returns ([(x_lo, x_hi), ...], [(z_lo, z_hi), ...], [moved, ...]).
+    """
     boxes = []
     for snap, sl in zip(snapshots, slices):
         pos = np.asarray(snap.arrays["positions"], dtype=np.float64)[sl.particles] * M_TO_UM
         r = np.asarray(snap.arrays["radii"], dtype=np.float64)[sl.particles] * M_TO_UM
-        if pos.size == 0:
-            boxes.append(None)
-            continue
-        boxes.append((float(np.min(pos[:, 0] - r)), float(np.max(pos[:, 0] + r)),
-                      float(np.min(pos[:, 2] - r)), float(np.max(pos[:, 2] + r)), float(np.max(r))))
+        boxes.append(None if pos.size == 0 else (float(np.min(pos[:, 0] - r)), float(np.max(pos[:, 0] + r)),
+                                                 float(np.min(pos[:, 2] - r)), float(np.max(pos[:, 2] + r)),
+                                                 float(np.max(r))))
     known = [b for b in boxes if b is not None]
     if not known:
         raise InputError("no particle of the centre slice in any chosen snapshot: nothing to draw")
     r_max = max(b[4] for b in known)
-    pad = 0.05 * max(max(b[1] for b in known) - min(b[0] for b in known), 4 * r_max)
-    x = (min(b[0] for b in known) - pad, max(b[1] for b in known) + pad)
-    # the span that holds the first panel's body from the wall up (the impact's frame), or the
-    # tallest body seen, whichever is larger
+    pad = 0.05 * max(max(b[1] - b[0] for b in known), 4 * r_max)
+    width = max(b[1] - b[0] for b in known) + 2 * pad
+    # headroom of 3 pads over the first body: a body compacting or starting to rise keeps the window
+    height = max(known[0][3] + 3 * pad + 0.6 * r_max, max(b[3] - b[2] for b in known) + 2 * pad)
     first = known[0]
-    span = max(first[3] + pad + 0.6 * r_max, max(b[3] - b[2] for b in known) + 2 * pad)
-    z = []
+    x0 = 0.5 * (first[0] + first[1]) - 0.5 * width
+    home = ((x0, x0 + width), (-0.6 * r_max, -0.6 * r_max + height))
+    xs, zs, moved = [], [], []
     for b in boxes:
-        lo = -0.6 * r_max
-        if b is not None and b[3] + pad > lo + span:  # risen out of the window: start it under the body
-            lo = b[2] - pad
-        z.append((lo, lo + span))
-    return x, span, z
+        slack = 1e-6 * width  # the first panel fits its own window exactly, up to rounding
+        fits = b is None or (home[0][0] <= b[0] - pad + slack and b[1] + pad <= home[0][1] + slack
+                             and b[3] + pad <= home[1][1] + slack)
+        if fits:
+            xs.append(home[0])
+            zs.append(home[1])
+        else:
+            cx, cz = 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])
+            xs.append((cx - 0.5 * width, cx + 0.5 * width))
+            zs.append((cz - 0.5 * height, cz + 0.5 * height))
+        moved.append(not fits)
+    return xs, zs, moved
 
 
-def force_network_panels_figure(run_dir, times, kinds=("load",), *, columns=None, title=None):
+def force_network_panels_figure(run_dir, times, kinds=("load",), *, times_across=False, columns=None, title=None):
     """Paper Figs 3, 4, 9: the centre slice of run `run_dir` at the snapshots nearest to `times`.
 
-    times: times after first contact [s]; kinds: a subset of `KINDS` (one column each; with
-    one kind the panels fill a grid of `columns` columns, default up to 3). Returns the Figure.
+    times: times after first contact [s]; kinds: a subset of `KINDS`. One kind: the panels fill
+    a grid of `columns` columns (default up to 3). Several: one row per time and one column per
+    kind, or with `times_across` one column per time and one row per kind. Returns the Figure.
     """
     kinds = tuple(kinds)
     bad = [k for k in kinds if k not in KINDS]
@@ -131,10 +146,11 @@ def force_network_panels_figure(run_dir, times, kinds=("load",), *, columns=None
         raise InputError(f"{run.folder} has no snapshots/snapshot_NNNN.h5 to draw")
     everything = [s for s, _ in loaded]
     picked = [everything[k] for k in select_snapshots([s.time_after_contact for s in everything], times)]
-    first = everything[0].arrays
-    centre = slice_centre(first["positions"], first["radii"], first.get("active"))
-    slices = [network_slice(s.arrays, centre) for s in picked]
-    x_lim, span, z_lims = _windows(picked, slices)
+    # the slab through each snapshot's own centre of volume: the same plane of the body while it
+    # moves (at the impact itself the centre has not moved)
+    slices = [network_slice(s.arrays, slice_centre(s.arrays["positions"], s.arrays["radii"],
+                                                   s.arrays.get("active"))) for s in picked]
+    x_lims, z_lims, moved = _windows(picked, slices)
 
     particle_kinds = [k for k in kinds if k in ("load", "net")]
     scales = {k: _log_scale([_particle_values(s.arrays, k)[sl.particles] for s, sl in zip(picked, slices)])
@@ -149,36 +165,39 @@ def force_network_panels_figure(run_dir, times, kinds=("load",), *, columns=None
     if len(kinds) == 1:
         n_cols = columns or min(n, 3)
         n_rows = math.ceil(n / n_cols)
-        cells = [(k // n_cols, k % n_cols, kinds[0]) for k in range(n)]
+        cells = [(k // n_cols, k % n_cols, kinds[0], k) for k in range(n)]
+    elif times_across:
+        n_rows, n_cols = len(kinds), n
+        cells = [(row, col, kind, col) for row, kind in enumerate(kinds) for col in range(n)]
     else:
         n_rows, n_cols = n, len(kinds)
-        cells = [(row, col, kind) for row in range(n) for col, kind in enumerate(kinds)]
-    width = x_lim[1] - x_lim[0]
-    panel_w = 3.4
-    panel_h = min(max(panel_w * span / width, 1.6), 9.0)
-    fig = Figure(figsize=(panel_w * n_cols + 0.6, panel_h * n_rows + 2.2), layout="constrained")
+        cells = [(row, col, kind, row) for row in range(n) for col, kind in enumerate(kinds)]
+    width = x_lims[0][1] - x_lims[0][0]
+    height = z_lims[0][1] - z_lims[0][0]
+    panel_w = 3.4 if n_cols <= 3 else 2.7
+    panel_h = min(max(panel_w * height / width, 1.6), 9.0)
+    fig = Figure(figsize=(panel_w * n_cols + 0.6, panel_h * n_rows + 2.4), layout="constrained")
     axes = np.atleast_2d(fig.subplots(n_rows, n_cols, squeeze=False))
     letters = "abcdefghijklmnopqrstuvwxyz"
-    for k, (row, col, kind) in enumerate(cells):
+    for k, (row, col, kind, s_k) in enumerate(cells):
         ax = axes[row, col]
-        snap_k = k if len(kinds) == 1 else row
-        snap, sl = picked[snap_k], slices[snap_k]
-        _panel(ax, snap, sl, kind, scales[kind], x_lim, z_lims[snap_k])
-        raised = z_lims[snap_k][0] > 0
-        head = f"({letters[k]}) {_format_us(snap.time_after_contact)}, Z = {mean_coordination(snap.arrays):.2f}"
-        if len(kinds) > 1 and row == 0:
+        snap, sl = picked[s_k], slices[s_k]
+        _panel(ax, snap, sl, kind, scales[kind], x_lims[s_k], z_lims[s_k])
+        head = f"({letters[k]}) {_format_us(snap.time_after_contact)}, Z = {mean_coordination(snap.arrays):.3f}"
+        if len(kinds) > 1 and (row == 0 if not times_across else col == 0):
             head = f"{_KIND_TITLE[kind]}\n{head}"
-        ax.set_title(head + ("\nwindow raised off the wall" if raised else ""), fontsize=9)
+        ax.set_title(head + ("\nwindow moved with the body" if moved[s_k] else ""), fontsize=9)
         if col == 0:
             ax.set_ylabel("z [µm]")
         if row == n_rows - 1 or (len(kinds) == 1 and k + n_cols >= n):
             ax.set_xlabel("x [µm]")
     for k in range(len(cells), n_rows * n_cols):
         axes.flat[k].set_visible(False)
-    _colour_bars(fig, axes, kinds, scales)
-    thickness = 4.0 * float(np.mean(first["radii"])) * M_TO_UM
+    _colour_bars(fig, axes, kinds, scales, times_across)
+    thickness = 4.0 * float(np.mean(everything[0].arrays["radii"])) * M_TO_UM
     fig.suptitle((title or _run_label(run)) + f"\ncentre slice |y − y_c| ≤ {thickness / 2:.2g} µm (two primary "
-                 "diameters thick); every panel the same scale; Z: mean coordination number 2B/N", fontsize=10)
+                 "diameters thick, y_c the centre of the particles at each time); every panel the same size and "
+                 "scale; Z: mean coordination number 2B/N", fontsize=10)
     return fig
 
 
@@ -188,7 +207,7 @@ def _panel(ax, snap, sl, kind, scale, x_lim, z_lim):
     radii = np.asarray(a["radii"], dtype=np.float64) * M_TO_UM
     members = sl.particles
     x, z, r = positions[members, 0], positions[members, 2], radii[members]
-    if z_lim[0] <= 0:
+    if z_lim[0] < 0:  # the wall is in the window
         ax.axhspan(-1e9, 0.0, facecolor="0.85", edgecolor="0.6", hatch="///", lw=0.0, zorder=0)
         ax.axhline(0.0, color="0.3", lw=1.0, zorder=1)
     if kind in ("load", "net"):
@@ -214,22 +233,32 @@ def _panel(ax, snap, sl, kind, scale, x_lim, z_lim):
     ax.tick_params(labelsize=8)
 
 
-def _colour_bars(fig, axes, kinds, scales):
-    for col, kind in enumerate(kinds):
-        ax = axes[:, col] if len(kinds) > 1 else axes
+def _colour_bars(fig, axes, kinds, scales, times_across=False):
+    for k, kind in enumerate(kinds):
+        if len(kinds) == 1:
+            ax, where = axes, "bottom"
+        elif times_across:
+            ax, where = axes[k, :], "right"
+        else:
+            ax, where = axes[:, k], "bottom"
         if kind in ("load", "net"):
             vmin, vmax = scales[kind]
             mappable = ScalarMappable(LogNorm(vmin, vmax), _force_cmap())
-            what = ("contact load Σ_j |F_ij| of the particle [N] (P and T, particle contacts)" if kind == "load"
-                    else "net contact force |Σ_j F_ij| on the particle [N] (wall included)")
-            bar = fig.colorbar(mappable, ax=ax, location="bottom", extend="min", shrink=0.8, aspect=40)
-            bar.set_label(f"{what}; log; grey: none", fontsize=8)
+            if where == "bottom":
+                what = ("contact load Σ_j |F_ij| of the particle [N] (P and T, particle contacts)" if kind == "load"
+                        else "net contact force |Σ_j F_ij| on the particle [N] (wall included)")
+                what += "; log; grey: none"
+            else:  # a row's title already says which force; a short label fits beside it
+                what = "Σ_j |F_ij| [N]" if kind == "load" else "|Σ_j F_ij| [N]"
+            bar = fig.colorbar(mappable, ax=ax, location=where, extend="min", shrink=0.8,
+                               aspect=40 if where == "bottom" else 15)
+            bar.set_label(what, fontsize=8)
         else:
             top = scales[kind]
             cmap = _dark_cmap(TENSILE_CMAP if kind == "tensile" else COMPRESSIVE_CMAP)
-            bar = fig.colorbar(ScalarMappable(Normalize(0.0, top * N_TO_NN), cmap), ax=ax, location="bottom",
-                               shrink=0.8, aspect=40)
-            bar.set_label(f"{kind} bond normal force |P| [nN]", fontsize=8)
+            bar = fig.colorbar(ScalarMappable(Normalize(0.0, top * N_TO_NN), cmap), ax=ax, location=where,
+                               shrink=0.8, aspect=40 if where == "bottom" else 15)
+            bar.set_label(f"{kind} bond normal force |P| [nN]" if where == "bottom" else "|P| [nN]", fontsize=8)
         bar.ax.tick_params(labelsize=8)
 
 
