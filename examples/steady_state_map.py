@@ -8,8 +8,8 @@ STUDY_DIR: a folder of `agglodem study --preset default` run with the steady-sta
 first contact). --snapshot: the results table of the same study run to a fixed 200 us after
 contact (same seeds, same orientations, and an engine that gives the same bits, so each point
 is the same impact seen earlier). Writes OUTPUT/results.csv (one row per finished point, both
-regimes side by side) and OUTPUT/README.md (the map, capped points marked, and the point
-table); a study still running gives a table labelled partial. The hand-written "## Findings"
+regimes side by side), OUTPUT/README.md (the map, capped points marked, and the point
+table) and OUTPUT/figures/ (the study's figures); a study still running gives a table labelled partial. The hand-written "## Findings"
 section of an existing README.md is kept.
 """
 
@@ -88,6 +88,16 @@ def main():
         lines.append(f"| {r['surface_energy_j_m2']:g} | {r['velocity_m_s']:g} | {int(r['rotation'])} | "
                      f"{'yes' if r['settled'] else '**no**'} | {1e6 * r['stop_after_contact_s']:.0f} | {before} | "
                      f"{r['regime']} | {frag} | {big} | {str(r['stop_reason']).replace('|', '/')} |")
+    # the study's figures (Figs 1, 2, 5, 7, 10, 11, 13), drawn from what has finished
+    import shutil
+
+    from agglodem.plotting.study import plot_study
+
+    (out / "figures").mkdir(exist_ok=True)
+    drawn = [shutil.copy(path, out / "figures" / path.name) for path in plot_study(args.study_dir)]
+    lines += ["", "## Figures", "", "The study's figures from the finished points (`agglodem plot STUDY_DIR`); the "
+              "regime map rings each point the cap ended unsettled.", ""]
+    lines += [f"![{Path(path).stem}](figures/{Path(path).name})" for path in drawn]
     findings = ""
     readme = out / "README.md"
     if readme.exists() and "## Findings" in readme.read_text():
