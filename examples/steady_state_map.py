@@ -97,7 +97,7 @@ def main():
     drawn = [shutil.copy(path, out / "figures" / path.name) for path in plot_study(args.study_dir)]
     lines += ["", "## Figures", "", "The study's figures from the finished points (`agglodem plot STUDY_DIR`); the "
               "regime map rings each point the cap ended unsettled.", ""]
-    lines += [f"![{Path(path).stem}](figures/{Path(path).name})" for path in drawn]
+    lines += [f"![{Path(path).stem}]" + f"(figures/{Path(path).name})" for path in drawn]  # one image each
     findings = ""
     readme = out / "README.md"
     if readme.exists() and "## Findings" in readme.read_text():
