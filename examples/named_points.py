@@ -57,7 +57,7 @@ def steady_state_section(study_dir, snapshot_csv):
     import pandas as pd
 
     from agglodem.sweeps import load_study
-    from agglodem.sweeps.study_folder import point_dir, read_point_summary
+    from agglodem.sweeps.study_folder import read_point_summary
 
     study = load_study(Path(study_dir) / "study.toml")
     points = {(p.surface_energy, p.velocity): p for p in study.points() if p.rotation == 0}
@@ -81,7 +81,7 @@ def steady_state_section(study_dir, snapshot_csv):
     partial = f" (partial: {done} of {len(POINTS)} finished)" if done < len(POINTS) else ""
     return "\n".join([
         f"{STEADY}{partial}", "",
-        f"The same seven impacts in the steady-state default study (`{point_dir(Path(study_dir), p).parent.parent.name}`,"
+        f"The same seven impacts in the steady-state default study (`{Path(study_dir).resolve().name}`,"
         " orientation 0 of each grid point, 5000 primaries, Table 2 steps; a run ends when its outcome is "
         "settled or at the cap max(1 ms, 4 D/V) after the first contact, docs/model.md#impact-runs), beside "
         "the regime of the same point at 200 µs (docs/regime-map/). Made by `python examples/named_points.py "

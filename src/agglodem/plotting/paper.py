@@ -49,7 +49,7 @@ from matplotlib.figure import Figure
 
 from agglodem.errors import InputError
 
-from .run import (COMPRESSIVE_CMAP, FORCE_DECADES, M_TO_UM, N_TO_NN, TENSILE_CMAP, _bond_lines, _contact_time,
+from .run import (COMPRESSIVE_CMAP, FORCE_DECADES, M_TO_UM, N_TO_NN, TENSILE_CMAP, _contact_time, bond_panel,
                   _count, _dark_cmap, _discs, _force_cmap, _format_us, _read_snapshot, _run_label, _save,
                   fragments_figure, mean_coordination, network_slice, read_run, select_snapshots, slice_centre,
                   timeseries_figure)
@@ -152,9 +152,10 @@ def force_network_panels_figure(run_dir, times, kinds=("load",), *, times_across
                                                    s.arrays.get("active"))) for s in picked]
     x_lims, z_lims, moved = _windows(picked, slices)
 
-    particle_kinds = [k for k in kinds if k in ("load", "net")]
-    scales = {k: _log_scale([_particle_values(s.arrays, k)[sl.particles] for s, sl in zip(picked, slices)])
-              for k in particle_kinds}
+    # each particle kind's values in each slice, once: for its colour scale and its panels
+    values = {k: [_particle_values(s.arrays, k)[sl.particles] for s, sl in zip(picked, slices)]
+              for k in kinds if k in ("load", "net")}
+    scales = {k: _log_scale(v) for k, v in values.items()}
     for kind, sign, attr in (("tensile", -1.0, "tensile_bonds"), ("compressive", 1.0, "compressive_bonds")):
         if kind in kinds:
             tops = [float(np.max(sign * np.asarray(s.arrays["bond_normal_force"])[getattr(sl, attr)], initial=0.0))
@@ -182,7 +183,8 @@ def force_network_panels_figure(run_dir, times, kinds=("load",), *, times_across
     for k, (row, col, kind, s_k) in enumerate(cells):
         ax = axes[row, col]
         snap, sl = picked[s_k], slices[s_k]
-        _panel(ax, snap, sl, kind, scales[kind], x_lims[s_k], z_lims[s_k])
+        _panel(ax, snap, sl, kind, scales[kind], x_lims[s_k], z_lims[s_k],
+               values[kind][s_k] if kind in values else None)
         head = f"({letters[k]}) {_format_us(snap.time_after_contact)}, Z = {mean_coordination(snap.arrays):.3f}"
         if len(kinds) > 1 and (row == 0 if not times_across else col == 0):
             head = f"{_KIND_TITLE[kind]}\n{head}"
@@ -201,7 +203,8 @@ def force_network_panels_figure(run_dir, times, kinds=("load",), *, times_across
     return fig
 
 
-def _panel(ax, snap, sl, kind, scale, x_lim, z_lim):
+def _panel(ax, snap, sl, kind, scale, x_lim, z_lim, values=None):
+    """One panel; values: the slice particles' force of a particle kind [N]."""
     a = snap.arrays
     positions = np.asarray(a["positions"], dtype=np.float64) * M_TO_UM
     radii = np.asarray(a["radii"], dtype=np.float64) * M_TO_UM
@@ -211,7 +214,6 @@ def _panel(ax, snap, sl, kind, scale, x_lim, z_lim):
         ax.axhspan(-1e9, 0.0, facecolor="0.85", edgecolor="0.6", hatch="///", lw=0.0, zorder=0)
         ax.axhline(0.0, color="0.3", lw=1.0, zorder=1)
     if kind in ("load", "net"):
-        values = _particle_values(a, kind)[members]
         vmin, vmax = scale
         order = np.argsort(values)
         shown = np.where(values[order] > 0, np.clip(values[order], vmin, vmax), vmin * 1e-3)
@@ -220,13 +222,10 @@ def _panel(ax, snap, sl, kind, scale, x_lim, z_lim):
     else:
         bonds = sl.tensile_bonds if kind == "tensile" else sl.compressive_bonds
         sign = -1.0 if kind == "tensile" else 1.0
-        pale = np.tile(np.array([[0.93, 0.93, 0.93, 1.0]]), (members.size, 1))
-        _discs(ax, x, z, r, pale, edge=(0.82, 0.82, 0.82, 1.0), lw=0.3, zorder=2)
-        bond_i = np.asarray(a["bond_i"], dtype=np.int64)[bonds]
-        bond_j = np.asarray(a["bond_j"], dtype=np.int64)[bonds]
-        segments = np.stack([positions[bond_i][:, [0, 2]], positions[bond_j][:, [0, 2]]], axis=1)
-        force = sign * np.asarray(a["bond_normal_force"], dtype=np.float64)[bonds]
-        _bond_lines(ax, segments, force, scale, _dark_cmap(TENSILE_CMAP if kind == "tensile" else COMPRESSIVE_CMAP))
+        bond_panel(ax, positions, x, z, r, np.asarray(a["bond_i"], dtype=np.int64)[bonds],
+                   np.asarray(a["bond_j"], dtype=np.int64)[bonds],
+                   sign * np.asarray(a["bond_normal_force"], dtype=np.float64)[bonds], scale,
+                   _dark_cmap(TENSILE_CMAP if kind == "tensile" else COMPRESSIVE_CMAP))
     ax.set_xlim(*x_lim)
     ax.set_ylim(*z_lim)
     ax.set_aspect("equal", adjustable="box")

@@ -604,6 +604,15 @@ def _bond_lines(ax, segments, magnitude, top, cmap):
     return lines
 
 
+def bond_panel(ax, positions, x, z, r, bond_i, bond_j, magnitude, top, cmap):
+    """One kind of bond as lines (`_bond_lines`) over the slice's particles (x, z, r) drawn pale for
+    orientation; positions: every particle's [µm], bond_i/bond_j the drawn bonds' ends, magnitude |P| [N]."""
+    pale = np.tile(np.array([[0.93, 0.93, 0.93, 1.0]]), (x.size, 1))
+    _discs(ax, x, z, r, pale, edge=(0.82, 0.82, 0.82, 1.0), lw=0.3, zorder=2)
+    segments = np.stack([positions[bond_i][:, [0, 2]], positions[bond_j][:, [0, 2]]], axis=1)
+    return _bond_lines(ax, segments, magnitude, top, cmap)
+
+
 def force_network_figure(snapshot, network, centre, scales, label):
     """Figs 3, 4, 9: |F| per particle, tensile and compressive bond forces in the centre slice."""
     a = snapshot.arrays
@@ -637,16 +646,13 @@ def force_network_figure(snapshot, network, centre, scales, label):
     ax_f.set_title("(a) particle force")
 
     # (b), (c) bonds; slice particles pale for orientation
-    pale = np.tile(np.array([[0.93, 0.93, 0.93, 1.0]]), (members.size, 1))
     for ax, bonds, sign, top, cmap_name, title, what in (
         (ax_t, network.tensile_bonds, -1.0, scales.tensile, TENSILE_CMAP, "(b) tensile bond force", "tensile"),
         (ax_c, network.compressive_bonds, 1.0, scales.compressive, COMPRESSIVE_CMAP, "(c) compressive bond force",
          "compressive"),
     ):
-        _discs(ax, x, z, r, pale, edge=(0.82, 0.82, 0.82, 1.0), lw=0.3, zorder=2)
-        segments = np.stack([positions[bond_i[bonds]][:, [0, 2]], positions[bond_j[bonds]][:, [0, 2]]], axis=1)
         bar_cmap = _dark_cmap(cmap_name)
-        _bond_lines(ax, segments, sign * force[bonds], top, bar_cmap)
+        bond_panel(ax, positions, x, z, r, bond_i[bonds], bond_j[bonds], sign * force[bonds], top, bar_cmap)
         bar = fig.colorbar(ScalarMappable(Normalize(0.0, top * N_TO_NN), bar_cmap), ax=ax, location="bottom",
                            shrink=0.9, pad=0.02)
         bar.set_label(f"{what} normal force |P| [nN] ({_count(bonds.size, 'bond')} in the slice)")
