@@ -403,8 +403,8 @@ def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i,
     """Every contact writes its terms: each listed pair its row of `terms` (force on i, torques on
     i and j [N, N m]), each (wall w, particle i) its row w n + i of `wall_terms` (docs/model.md#conventions, #normal-contact-5).
 
-    One prange over the blocks of BLOCK pairs, then the blocks of BLOCK particles of
-    each wall: a block is staged (`_stage_pairs`, `_stage_wall`), the contact model
+    One prange over the blocks of BLOCK pairs, each iteration also running the blocks of
+    BLOCK particles of each wall that fall on it (spread evenly): a block is staged (`_stage_pairs`, `_stage_wall`), the contact model
     runs on it (`evaluate_block`, physics/contact/compose.py: the one composition,
     compiled once for both kinds), and its forces become terms. Updates the history
     rows. Every block writes only its own rows, so the split between threads changes
@@ -418,26 +418,37 @@ def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i,
     n_blocks = (positions.shape[0] + BLOCK - 1) // BLOCK
     n_wall = walls.point.shape[0] * table.n_species * n_blocks
     n_pair_all = n_types * n_pair
-    for b in prange(n_pair_all + n_wall):
+    # Iteration b runs pair block b and the wall blocks that fall on it, spread evenly over the
+    # iterations: prange splits the iterations into equal runs, one per thread, and the wall blocks
+    # (cheap: few particles touch a wall) at the end would give one thread the larger share of the
+    # pair blocks (docs/performance.md, session 15).
+    n_iter = max(n_pair_all, n_wall)
+    for b in prange(n_iter):
         stage = np.empty((N_STAGE, BLOCK))
         rows = np.empty(BLOCK, dtype=np.int64)
-        if b < n_pair_all:
-            t = b // n_pair
-            block_params = pair_parameters_of(table, t)
-            m, adhesive = _stage_pairs(b - t * n_pair, stage, rows, positions, velocities, omegas, radii, masses,
-                                       active, pair_i, pair_j, hf, hi, terms, block_params, flags, consts, table, t)
-            block_hf, block_hi = hf, hi
-        else:
-            block_params = wall_parameters_of(walls, (b - n_pair_all) // n_blocks)
-            m, adhesive = _stage_wall(b - n_pair_all, stage, rows, positions, velocities, omegas, radii, masses,
-                                      active, walls, wall_hf, wall_hi, wall_terms, block_params, flags, table)
-            block_hf, block_hi = wall_hf, wall_hi
-        # one call site: the composition is compiled once, for pairs and walls alike
-        evaluate_block(stage, rows, m, adhesive, block_hf, block_hi, dt, block_params, flags)
-        if b < n_pair_all:
-            _pair_terms(stage, rows, m, terms)
-        else:
-            _wall_terms(stage, rows, m, wall_terms)
+        first_wall = (b * n_wall + n_iter - 1) // n_iter  # wall blocks first_wall..end_wall - 1
+        end_wall = ((b + 1) * n_wall + n_iter - 1) // n_iter
+        # job 0: pair block b (if there is one); job 1, 2, ...: the wall blocks of this iteration
+        for job in range(0 if b < n_pair_all else 1, 1 + end_wall - first_wall):
+            if job == 0:
+                t = b // n_pair
+                block_params = pair_parameters_of(table, t)
+                m, adhesive = _stage_pairs(b - t * n_pair, stage, rows, positions, velocities, omegas, radii,
+                                           masses, active, pair_i, pair_j, hf, hi, terms, block_params, flags,
+                                           consts, table, t)
+                block_hf, block_hi = hf, hi
+            else:
+                k = first_wall + job - 1
+                block_params = wall_parameters_of(walls, k // n_blocks)
+                m, adhesive = _stage_wall(k, stage, rows, positions, velocities, omegas, radii, masses,
+                                          active, walls, wall_hf, wall_hi, wall_terms, block_params, flags, table)
+                block_hf, block_hi = wall_hf, wall_hi
+            # one call site: the composition is compiled once, for pairs and walls alike
+            evaluate_block(stage, rows, m, adhesive, block_hf, block_hi, dt, block_params, flags)
+            if job == 0:
+                _pair_terms(stage, rows, m, terms)
+            else:
+                _wall_terms(stage, rows, m, wall_terms)
 
 
 @njit(**INLINE)
