@@ -9,8 +9,10 @@ first contact). --snapshot: the results table of the same study run to a fixed 2
 contact (same seeds, same orientations, and an engine that gives the same bits, so each point
 is the same impact seen earlier). Writes OUTPUT/results.csv (one row per finished point, both
 regimes side by side), OUTPUT/README.md (the map, capped points marked, and the point
-table) and OUTPUT/figures/ (the study's figures); a study still running gives a table labelled partial. The hand-written "## Findings"
-section of an existing README.md is kept.
+table), OUTPUT/figures/ (the study's figures) and OUTPUT/archive/ (each finished point's
+summary, config, run.toml and fragments: `examples/study_archive.py restore` puts them into a
+new study folder, which then runs only the rest); a study still running gives a table labelled
+partial. The hand-written "## Findings" section of an existing README.md is kept.
 """
 
 import argparse
@@ -32,6 +34,7 @@ def main():
     args = parser.parse_args()
 
     from agglodem.sweeps import load_study, results_table
+    from agglodem.sweeps.study_archive import archive_study
 
     # from the points' summaries, so that a study still running gives its finished points
     steady = results_table(load_study(Path(args.study_dir) / "study.toml"), args.study_dir)
@@ -45,6 +48,8 @@ def main():
     table["stop_after_contact_s"] = table["simulated_time_s"] - table["first_contact_time_s"]
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
+    archived = archive_study(args.study_dir, out / "archive")  # the results outlive the study folder
+    print(f"{len(archived)} point(s) archived in {out / 'archive'}")
     cols = KEY + ["settled", "stop_reason", "stop_after_contact_s", "partition_last_changed_s", "regime_200us",
                   "regime", "n_fragments_200us", "n_fragments", "largest_fragment_size_200us",
                   "largest_fragment_size", "broken_off_fraction", "coefficient_of_restitution", "damage_ratio",

@@ -338,3 +338,65 @@ def test_prepare_agglomerate_makes_the_agglomerate_the_study_run_made(tiny, tmp_
         np.testing.assert_array_equal(mine.contacts[name], theirs.contacts[name])
     stamp = path.stat().st_mtime_ns
     assert prepare_agglomerate(study, tmp_path / "ahead", 1.0) == path and path.stat().st_mtime_ns == stamp
+
+
+# --- the archive: a study's results apart from its folder -----------------------------------------
+
+
+def test_an_archived_study_restored_elsewhere_gives_the_same_table_and_runs_nothing_again(tiny, tmp_path):
+    from agglodem.sweeps.study import results_table
+    from agglodem.sweeps.study_archive import ARCHIVED_FILES, archive_study, restore_archive
+
+    study_file, out, _ = tiny
+    archive = tmp_path / "archive"
+    assert archive_study(out, archive) == TINY_POINTS
+    assert archive_study(out, archive) == []  # nothing changed: nothing copied
+    assert sorted(p.name for p in (archive / "points" / "g1_v5_r1").iterdir()) == sorted(ARCHIVED_FILES)
+    assert not (archive / "agglomerates").exists()
+
+    fresh = tmp_path / "fresh"
+    assert restore_archive(archive, fresh) == TINY_POINTS
+    study = load_study(fresh / "study.toml")
+    pd.testing.assert_frame_equal(results_table(study, fresh), results_table(load_study(study_file), out))
+    result = CliRunner().invoke(main, ["study", str(study_file), "--output", str(fresh), "--no-progress"])
+    assert result.exit_code == 0, result.output
+    assert "5 points: 5 already finished, 0 run now" in result.output
+    assert not (fresh / "points" / "g1_v5_r1" / "snapshots").exists()  # restored, not rerun
+
+
+def test_a_restore_keeps_the_points_a_folder_has_and_refuses_another_study(tiny, tmp_path):
+    from agglodem.sweeps.study_archive import archive_study, restore_archive
+
+    study_file, out, _ = tiny
+    archive = tmp_path / "archive"
+    archive_study(out, archive)
+    target = tmp_path / "target"
+    restore_archive(archive, target)
+    mine = target / "points" / "g1_v5_r0" / "summary.json"
+    mine.write_text(mine.read_text().replace('"regime"', '"regime_note": "mine", "regime"', 1))
+    (target / "points" / "g1_v5_r1" / "summary.json").unlink()
+    assert restore_archive(archive, target) == []  # g1_v5_r1 is there, unfinished: left to the study
+    assert '"regime_note": "mine"' in mine.read_text()
+
+    other = tmp_path / "other"
+    open_output(load_study(write(tmp_path / "other.toml", TINY.replace('name = "tiny"', 'name = "tiny"\nseed = 7'))),
+                other)
+    with pytest.raises(InputError, match="another study"):
+        restore_archive(archive, other)
+    with pytest.raises(InputError, match="not a study archive"):
+        restore_archive(tmp_path / "nothing", target)
+
+
+def test_archiving_a_study_run_on_fewer_axes_keeps_the_archives_wider_study(tiny, tmp_path):
+    from agglodem.sweeps.study_archive import archive_study, restore_archive
+
+    _, out, _ = tiny
+    archive = tmp_path / "archive"
+    archive_study(out, archive)
+    narrow = tmp_path / "narrow"
+    narrow_toml = TINY.replace("velocities_m_s = [0.2, 5.0]\n", "velocities_m_s = [5.0]\n", 1)
+    open_output(load_study(write(tmp_path / "narrow.toml", narrow_toml)), narrow)
+    restore_archive(archive, narrow)  # the narrow folder gets every archived point
+    assert sorted(p.name for p in (narrow / "points").iterdir()) == TINY_POINTS
+    archive_study(narrow, archive)
+    assert [p.name for p in load_study(archive / "study.toml").points()] == TINY_POINTS

@@ -32,6 +32,7 @@ Modules (this one re-exports their public names):
   study_folder     the output folder: study.toml, point folders, finished points, agglomerates
   study_execution  run_study: the lock, Dask or LocalCluster tasks, retries, resuming
   study_results    the results table (results.csv, results.parquet)
+  study_archive    the finished points' small files kept apart from the folder, and restored
   _test_hooks      fault injection for the tests (AGGLODEM_STUDY_KILL_ONCE), off unless set
 """
 

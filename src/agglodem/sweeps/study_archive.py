@@ -1,0 +1,125 @@
+"""A study's results kept apart from its folder: the finished points' small files, and back.
+
+A full-scale study is hours of compute; its folder (snapshots, end states, agglomerates) is
+gigabytes and may live on a scratch disk that does not last. The archive keeps what the
+study's table and figures are made from, for each finished point:
+
+  ARCHIVE/study.toml                the study (the archive holds points of this study only)
+  ARCHIVE/points/<point>/           summary.json, config.json, run.toml, fragments.csv
+
+a few kB a point. `restore_archive` puts those points into a study folder as finished points
+(summary.json and no checkpoint, `study_folder.is_finished`), so that `agglodem study` run
+there skips them and runs the rest, and `agglodem plot` draws every point. What the archive
+leaves out (time series, snapshots, end states) a point's run.toml makes again, bit for bit,
+with the study's agglomerate: `agglodem impact AGGLOMERATE --config run.toml --output NEW`.
+"""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import secrets
+import shutil
+from pathlib import Path
+
+from ..errors import InputError
+from .study_folder import check_output, is_finished, open_output, point_dir, read_point_summary, setting_differences
+from .study_schema import load_study
+
+#: The files of a finished point that an archive keeps (summary.json first: it marks a point).
+ARCHIVED_FILES = ("summary.json", "config.json", "run.toml", "fragments.csv")
+
+
+def _copy_point(source: Path, target: Path) -> None:
+    """Copy ARCHIVED_FILES from source to the folder target, which appears whole or not at all."""
+    staging = target.parent / f".{target.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
+    staging.mkdir(parents=True)
+    try:
+        for name in ARCHIVED_FILES:
+            if (source / name).is_file():
+                shutil.copy2(source / name, staging / name)
+        old = None
+        if target.exists():  # replaced by rename, so a reader never sees half of each
+            old = target.parent / f".{target.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
+            target.rename(old)
+        staging.rename(target)
+        if old is not None:
+            shutil.rmtree(old)
+    finally:
+        if staging.exists():
+            shutil.rmtree(staging)
+
+
+def _same_files(a: Path, b: Path) -> bool:
+    return all((a / n).is_file() == (b / n).is_file() and (not (a / n).is_file() or
+                                                         filecmp.cmp(a / n, b / n, shallow=False))
+               for n in ARCHIVED_FILES)
+
+
+def _archive_study(archive: Path):
+    if not (archive / "study.toml").is_file():
+        raise InputError(f"{archive} holds no study.toml: it is not a study archive (write one with "
+                         "archive_study(STUDY_DIR, ARCHIVE))")
+    return load_study(archive / "study.toml")
+
+
+def archive_study(output, archive) -> list[str]:
+    """Copy every finished point of the study folder OUTPUT into ARCHIVE; returns the points copied.
+
+    ARCHIVE is created, or must hold the same study (as `agglodem study` reopening a folder:
+    axes may differ; the archive keeps the study.toml whose points hold the other's); a point
+    already archived is replaced when its files differ.
+    """
+    output, archive = Path(output), Path(archive)
+    if not (output / "study.toml").is_file():
+        raise InputError(f"{output} holds no study.toml: give the folder of `agglodem study --output`")
+    study = load_study(output / "study.toml")
+    if (archive / "study.toml").is_file():
+        check_output(study, archive)  # the same study; then keep the study.toml with every point
+        kept = _archive_study(archive)
+        archived = {q.name for q in kept.points() if point_dir(archive, q).is_dir()}
+        names = {q.name for q in study.points()}
+        if not names <= {q.name for q in kept.points()}:
+            if not archived <= names:
+                raise InputError(f"{archive} holds points outside {output}'s axes and {output} points outside "
+                                 f"the archive's: give the study axes that hold both, or another archive")
+            open_output(study, archive)
+    else:
+        open_output(study, archive)
+    copied = []
+    for p in study.points():
+        if read_point_summary(output, p) is None:  # unfinished (or checked to be this point's run)
+            continue
+        source, target = point_dir(output, p), point_dir(archive, p)
+        if target.is_dir() and _same_files(source, target):
+            continue
+        _copy_point(source, target)
+        copied.append(p.name)
+    return copied
+
+
+def restore_archive(archive, output) -> list[str]:
+    """Put the archived points of ARCHIVE into the study folder OUTPUT as finished points.
+
+    OUTPUT is created, or must hold the same study. A point OUTPUT already has, finished or with
+    a checkpoint, is left as it is. Returns the points restored.
+    """
+    archive, output = Path(archive), Path(output)
+    archived = _archive_study(archive)
+    if (output / "study.toml").is_file():  # keep the folder's axes; what decides a result must match
+        diff = setting_differences(archived.identity(), load_study(output / "study.toml").identity())
+        if diff:
+            raise InputError(f"{archive} holds another study than {output} ({'; '.join(diff[:5])}); restore it "
+                             "into a new folder")
+    else:
+        open_output(archived, output)
+    restored = []
+    for p in archived.points():
+        source, target = point_dir(archive, p), point_dir(output, p)
+        if read_point_summary(archive, p) is None or target.exists():
+            continue
+        _copy_point(source, target)
+        if not is_finished(target):  # cannot happen with summary.json copied; say so if it does
+            raise InputError(f"restoring {p.name} into {target} did not give a finished point")
+        restored.append(p.name)
+    return restored
