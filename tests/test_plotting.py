@@ -231,7 +231,8 @@ def test_the_largest_fragments_coordination_is_drawn_only_while_it_is_a_body():
     columns = {"time_s": np.arange(n) * 1e-6, "n_active": np.full(n, 60.0), "largest_fragment_size": largest,
                "coordination_number": np.linspace(4.1, 0.5, n), "coordination_number_largest": coordination_largest,
                "primary_fraction": np.linspace(0, 0.9, n), "broken_off_fraction": 1 - largest / 60}
-    fig = timeseries_figure(TimeSeries(columns, {k: "" for k in columns}, {}), 0.0, "test")
+    fig = timeseries_figure(TimeSeries(columns, {k: "" for k in columns}, {}), 0.0, "shattering · V = 5 m/s")
+    assert fig._suptitle.get_text() == "shattering · V = 5 m/s"  # the run's label, not the legend's
     ax_d = next(a for a in fig.axes if a.get_title().startswith("(d)"))
     drawn = next(line for line in ax_d.get_lines() if line.get_label().startswith("largest fragment"))
     y = np.asarray(drawn.get_ydata(), dtype=float)

@@ -421,13 +421,13 @@ def timeseries_figure(timeseries, contact_time, label, *, log_time=False):
     if coordination is not None:
         ax_d.plot(t, coordination, color="C4", lw=1.6, label="all particles")
     if coordination_largest is not None:
-        label = "largest fragment"
+        legend = "largest fragment"  # not `label`: that is the figure's title
         if largest is not None:
             # a shattered run's largest fragment is a primary or a dimer, one and then the other:
             # its coordination (0 or 1) says nothing of a body; drawn only while it is one
             coordination_largest = np.where(largest >= MIN_BODY_PRIMARIES, coordination_largest, np.nan)
-            label += f" (while of {MIN_BODY_PRIMARIES} primaries or more)"
-        ax_d.plot(t, coordination_largest, color="C5", lw=1.2, ls="--", label=label)
+            legend += f" (while of {MIN_BODY_PRIMARIES} primaries or more)"
+        ax_d.plot(t, coordination_largest, color="C5", lw=1.2, ls="--", label=legend)
     ax_d.set_ylabel("mean coordination number [-]")
     ax_d.legend(loc="best", fontsize=9, frameon=False)
     ax_d.set_title("(d) mean coordination number")
