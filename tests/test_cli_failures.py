@@ -226,13 +226,20 @@ def _cli(*args):
     return [sys.executable, "-m", "agglodem.cli.main", *map(str, args)]
 
 
+def _signals_default():
+    """In the child: Ctrl-C and SIGTERM at their defaults. pytest started in the background of a
+    script inherits SIGINT ignored, and a run leaves an ignored signal ignored, as it should."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
 def test_ctrl_c_stops_an_impact_at_a_checkpoint_and_prints_the_command_that_resumes_it(tmp_path, stop):
     """Ctrl-C, and SIGTERM as a batch job's time limit sends it, stop the run at a checkpoint."""
     out = tmp_path / "run"
     proc = subprocess.Popen(_cli("impact", AGGLOMERATE, "--velocity", "1", "--end-time", "10e-6", "--rotation-seed",
                                  "2", "--no-figures", "--output", out),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_signals_default)
     deadline = time.monotonic() + 120
     while (not (out / "snapshots" / "snapshot_0001.h5").exists() and proc.poll() is None
            and time.monotonic() < deadline):
