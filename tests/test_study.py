@@ -345,13 +345,14 @@ def test_prepare_agglomerate_makes_the_agglomerate_the_study_run_made(tiny, tmp_
 
 def test_an_archived_study_restored_elsewhere_gives_the_same_table_and_runs_nothing_again(tiny, tmp_path):
     from agglodem.sweeps.study import results_table
-    from agglodem.sweeps.study_archive import ARCHIVED_FILES, archive_study, restore_archive
+    from agglodem.sweeps.study_archive import ARCHIVED_FILES, COMPRESSED, archive_study, restore_archive
 
     study_file, out, _ = tiny
     archive = tmp_path / "archive"
     assert archive_study(out, archive) == TINY_POINTS
     assert archive_study(out, archive) == []  # nothing changed: nothing copied
-    assert sorted(p.name for p in (archive / "points" / "g1_v5_r1").iterdir()) == sorted(ARCHIVED_FILES)
+    assert sorted(p.name for p in (archive / "points" / "g1_v5_r1").iterdir()) == sorted(
+        n + ".gz" if n in COMPRESSED else n for n in ARCHIVED_FILES)
     assert not (archive / "agglomerates").exists()
 
     fresh = tmp_path / "fresh"
@@ -362,6 +363,8 @@ def test_an_archived_study_restored_elsewhere_gives_the_same_table_and_runs_noth
     assert result.exit_code == 0, result.output
     assert "5 points: 5 already finished, 0 run now" in result.output
     assert not (fresh / "points" / "g1_v5_r1" / "snapshots").exists()  # restored, not rerun
+    for name in ARCHIVED_FILES:  # the same bytes as the study wrote, the gzipped ones too
+        assert (fresh / "points" / "g1_v5_r1" / name).read_bytes() == (out / "points" / "g1_v5_r1" / name).read_bytes()
 
 
 def test_a_restore_keeps_the_points_a_folder_has_and_refuses_another_study(tiny, tmp_path):

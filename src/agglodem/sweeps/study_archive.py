@@ -5,18 +5,19 @@ gigabytes and may live on a scratch disk that does not last. The archive keeps w
 study's table and figures are made from, for each finished point:
 
   ARCHIVE/study.toml                the study (the archive holds points of this study only)
-  ARCHIVE/points/<point>/           summary.json, config.json, run.toml, fragments.csv
+  ARCHIVE/points/<point>/           summary.json, config.json, run.toml, fragments.csv.gz
 
-a few kB a point. `restore_archive` puts those points into a study folder as finished points
-(summary.json and no checkpoint, `study_folder.is_finished`), so that `agglodem study` run
-there skips them and runs the rest, and `agglodem plot` draws every point. What the archive
+a few kB a point (up to ~0.4 MB where an agglomerate shattered into thousands of fragments).
+`restore_archive` puts those points into a study folder as finished points (summary.json and
+no checkpoint, `study_folder.is_finished`), the same bytes as the study wrote, so that
+`agglodem study` run there skips them and runs the rest, and `agglodem plot` draws every point. What the archive
 leaves out (time series, snapshots, end states) a point's run.toml makes again, bit for bit,
 with the study's agglomerate: `agglodem impact AGGLOMERATE --config run.toml --output NEW`.
 """
 
 from __future__ import annotations
 
-import filecmp
+import gzip
 import os
 import secrets
 import shutil
@@ -28,16 +29,42 @@ from .study_schema import load_study
 
 #: The files of a finished point that an archive keeps (summary.json first: it marks a point).
 ARCHIVED_FILES = ("summary.json", "config.json", "run.toml", "fragments.csv")
+#: Kept gzipped in the archive (a shattered point's fragments.csv is ~1 MB of text, ~0.4 MB so).
+COMPRESSED = ("fragments.csv",)
 
 
-def _copy_point(source: Path, target: Path) -> None:
-    """Copy ARCHIVED_FILES from source to the folder target, which appears whole or not at all."""
+def _archived_name(name: str) -> str:
+    return name + ".gz" if name in COMPRESSED else name
+
+
+def _point_files(run_dir: Path) -> dict[str, bytes]:
+    """A point folder's ARCHIVED_FILES as the archive holds them (compressed ones gzipped, with no
+    time stamp, so that the same file gives the same bytes)."""
+    out = {}
+    for name in ARCHIVED_FILES:
+        if (run_dir / name).is_file():
+            data = (run_dir / name).read_bytes()
+            out[_archived_name(name)] = gzip.compress(data, mtime=0) if name in COMPRESSED else data
+    return out
+
+
+def _archive_files(point_archive: Path) -> dict[str, bytes]:
+    """An archived point's files as the point folder held them (gunzipped)."""
+    out = {}
+    for name in ARCHIVED_FILES:
+        path = point_archive / _archived_name(name)
+        if path.is_file():
+            out[name] = gzip.decompress(path.read_bytes()) if name in COMPRESSED else path.read_bytes()
+    return out
+
+
+def _write_folder(files: dict[str, bytes], target: Path) -> None:
+    """Write `files` into the folder target, which appears whole (replacing an old one) or not at all."""
     staging = target.parent / f".{target.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}"
     staging.mkdir(parents=True)
     try:
-        for name in ARCHIVED_FILES:
-            if (source / name).is_file():
-                shutil.copy2(source / name, staging / name)
+        for name, data in files.items():
+            (staging / name).write_bytes(data)
         old = None
         if target.exists():  # replaced by rename, so a reader never sees half of each
             old = target.parent / f".{target.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
@@ -48,12 +75,6 @@ def _copy_point(source: Path, target: Path) -> None:
     finally:
         if staging.exists():
             shutil.rmtree(staging)
-
-
-def _same_files(a: Path, b: Path) -> bool:
-    return all((a / n).is_file() == (b / n).is_file() and (not (a / n).is_file() or
-                                                         filecmp.cmp(a / n, b / n, shallow=False))
-               for n in ARCHIVED_FILES)
 
 
 def _archive_study(archive: Path):
@@ -90,10 +111,10 @@ def archive_study(output, archive) -> list[str]:
     for p in study.points():
         if read_point_summary(output, p) is None:  # unfinished (or checked to be this point's run)
             continue
-        source, target = point_dir(output, p), point_dir(archive, p)
-        if target.is_dir() and _same_files(source, target):
+        files, target = _point_files(point_dir(output, p)), point_dir(archive, p)
+        if target.is_dir() and files == {f.name: f.read_bytes() for f in target.iterdir() if f.is_file()}:
             continue
-        _copy_point(source, target)
+        _write_folder(files, target)
         copied.append(p.name)
     return copied
 
@@ -118,7 +139,7 @@ def restore_archive(archive, output) -> list[str]:
         source, target = point_dir(archive, p), point_dir(output, p)
         if read_point_summary(archive, p) is None or target.exists():
             continue
-        _copy_point(source, target)
+        _write_folder(_archive_files(source), target)
         if not is_finished(target):  # cannot happen with summary.json copied; say so if it does
             raise InputError(f"restoring {p.name} into {target} did not give a finished point")
         restored.append(p.name)
