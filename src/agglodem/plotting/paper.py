@@ -41,6 +41,7 @@ and `timeseries.png` (log time) of `plotting/run.py`, for paper Figs 8 and 12 (a
 from __future__ import annotations
 
 import math
+import textwrap
 
 import numpy as np
 from matplotlib.cm import ScalarMappable
@@ -197,9 +198,11 @@ def force_network_panels_figure(run_dir, times, kinds=("load",), *, times_across
         axes.flat[k].set_visible(False)
     _colour_bars(fig, axes, kinds, scales, times_across)
     thickness = 4.0 * float(np.mean(everything[0].arrays["radii"])) * M_TO_UM
-    fig.suptitle((title or _run_label(run)) + f"\ncentre slice |y − y_c| ≤ {thickness / 2:.2g} µm (two primary "
-                 "diameters thick, y_c the centre of the particles at each time); every panel the same size and "
-                 "scale; Z: mean coordination number 2B/N", fontsize=10)
+    note = (f"centre slice |y − y_c| ≤ {thickness / 2:.2g} µm (two primary diameters thick, y_c the centre of "
+            "the particles at each time); every panel the same size and scale; Z: mean coordination number 2B/N")
+    # wrapped to the figure's width (~11 characters an inch at 10 pt), so that no line is cut off
+    fig.suptitle((title or _run_label(run)) + "\n" + textwrap.fill(note, int(11 * fig.get_figwidth())),
+                 fontsize=10)
     return fig
 
 
@@ -233,6 +236,8 @@ def _panel(ax, snap, sl, kind, scale, x_lim, z_lim, values=None):
 
 
 def _colour_bars(fig, axes, kinds, scales, times_across=False):
+    # a bar below a column is 0.8 of its width; ~17 characters an inch at 8 pt
+    label_chars = int(17 * 0.8 * fig.get_figwidth() * (1 if len(kinds) == 1 else 1 / axes.shape[1]))
     for k, kind in enumerate(kinds):
         if len(kinds) == 1:
             ax, where = axes, "bottom"
@@ -251,7 +256,7 @@ def _colour_bars(fig, axes, kinds, scales, times_across=False):
                 what = "Σ_j |F_ij| [N]" if kind == "load" else "|Σ_j F_ij| [N]"
             bar = fig.colorbar(mappable, ax=ax, location=where, extend="min", shrink=0.8,
                                aspect=40 if where == "bottom" else 15)
-            bar.set_label(what, fontsize=8)
+            bar.set_label(textwrap.fill(what, label_chars) if where == "bottom" else what, fontsize=8)
         else:
             top = scales[kind]
             cmap = _dark_cmap(TENSILE_CMAP if kind == "tensile" else COMPRESSIVE_CMAP)
@@ -363,8 +368,8 @@ def fragments_and_time_series(run_dir):
 
 
 def save_figure(fig, path):
-    """Write `fig` as a PNG at `path` (atomically)."""
-    _save(fig, path)
+    """Write `fig` as a PNG at `path` (atomically), grown where a label reaches past its edge."""
+    _save(fig, path, tight=True)
 
 
 __all__ = ["KINDS", "fragments_and_time_series", "save_figure", "contact_load", "force_network_panels_figure", "fragment_velocities", "fragment_velocity_figure",

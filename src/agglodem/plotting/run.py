@@ -295,11 +295,11 @@ def unfinished_note(folder) -> str:
     return f"{folder} holds no summary.json: the run did not finish ({state}); the figures show it up to where it stopped"
 
 
-def _save(fig, path):
-    """Render `fig` to PNG at `path` atomically."""
+def _save(fig, path, tight=False):
+    """Render `fig` to PNG at `path` atomically; `tight`: the image cropped or grown to what is drawn."""
     FigureCanvasAgg(fig)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
+        fig.savefig(tmp, format="png", dpi=DPI, **({"bbox_inches": "tight", "pad_inches": 0.1} if tight else {}))
 
 
 # --- labels ----------------------------------------------------------------------------------
