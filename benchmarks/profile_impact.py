@@ -28,9 +28,11 @@ from agglodem.setups.impact import ImpactRun, ImpactSettings
 
 
 @njit
-def _repeat_kick_drift(n, x, v, w, a, aa, active, ref, dt, half_skin, domain, exit_step, exit_velocity):
+def _repeat_gather_kick_drift(n, x, v, w, a, aa, m, inertia, active, start, entries, terms, wall_terms, wf, dt, body,
+                              ref, half_skin, domain, exit_step, exit_velocity):
     for _ in range(n):
-        stepper.kick_drift(x, v, w, a, aa, active, ref, dt, half_skin, domain, 0, exit_step, exit_velocity)
+        stepper.gather_kick_drift(x, v, w, a, aa, m, inertia, active, start, entries, terms, wall_terms, wf, dt, body,
+                                  ref, half_skin, domain, 0, exit_step, exit_velocity)
 
 
 @njit
@@ -39,13 +41,6 @@ def _repeat_contact_forces(n, x, v, w, r, m, active, pi, pj, hf, hi, terms, wall
     for _ in range(n):
         stepper.contact_forces(x, v, w, r, m, active, pi, pj, hf, hi, terms, walls, whf, whi, wall_terms, dt,
                                params, flags, consts)
-
-
-@njit
-def _repeat_gather_kick(n, x, v, w, a, aa, m, inertia, active, start, entries, terms, wall_terms, wf, dt, body):
-    for _ in range(n):
-        stepper.gather_kick(x, v, w, a, aa, m, inertia, active, start, entries, terms, wall_terms, wf, dt, body,
-                            True)
 
 
 @njit
@@ -67,15 +62,15 @@ def kernel_seconds(sim, repeats):
     wf = np.zeros_like(x)
     table, consts = sim._contact_table(), sim._constants()  # the pair types' parameters
     # dt = 0 keeps the kicks from moving the copied state far from the run's state
+    # the step's two parallel regions, as `stepper.advance` runs them (its first kick of a call
+    # and last gather are one step of many)
     calls = {
-        "integration (first kick, drift, domain exits)": lambda n: _repeat_kick_drift(
-            n, x, v, w, a, aa, active, ref, 0.0, 0.5 * sim.skin, sim._domain(), exit_step, exit_velocity),
         "contact forces (pairs and wall)": lambda n: _repeat_contact_forces(
             n, x, v, w, sim.radii, sim.masses, sim.active, sim.pair_i, sim.pair_j, hf, hi, terms,
             sim._wall_table, whf, whi, wall_terms, sim.dt, table, sim._flags, consts),
-        "integration (gather, second kick)": lambda n: _repeat_gather_kick(
-            n, x, v, w, a, aa, sim.masses, sim.inertias, sim.active, sim._csr_start, sim._csr_entries, terms,
-            wall_terms, wf, 0.0, sim._body()),
+        "integration (gather, kicks, drift, domain exits)": lambda n: _repeat_gather_kick_drift(
+            n, x, v, w, a, aa, sim.masses, sim.inertias, active, sim._csr_start, sim._csr_entries, terms,
+            wall_terms, wf, 0.0, sim._body(), ref, 0.5 * sim.skin, sim._domain(), exit_step, exit_velocity),
         "neighbour search (per rebuild)": lambda n: _repeat_rebuild(
             n, x, sim.radii, sim.active, ref, sim.skin, sim.pair_i, sim.pair_j, sim.pair_hf.copy(),
             sim.pair_hi.copy()),
@@ -146,10 +141,10 @@ def main():
     print(f"(a checkpoint every {args.checkpoint_interval:g} s of wall time, as `agglodem impact`; "
           f"a sample every {settings.sample_interval:g} s of simulated time)")
     for name, seconds in sorted(shares.items(), key=lambda kv: -kv[1]):
-        print(f"  {name:42s} {seconds:8.3f} s  {100 * seconds / total:5.1f} %")
+        print(f"  {name:50s} {seconds:8.3f} s  {100 * seconds / total:5.1f} %")
     print(f"  (engine {engine:.3f} s, split by kernel costs timed alone; their sum was {1 / scale:.2f} x the engine)")
     for name, seconds in per_call.items():
-        print(f"  per call, alone: {name:42s} {seconds * 1e6:9.1f} us")
+        print(f"  per call, alone: {name:50s} {seconds * 1e6:9.1f} us")
 
 
 if __name__ == "__main__":
