@@ -229,3 +229,15 @@ def test_an_adaptive_run_dumps_every_interval_of_simulated_time(tmp_path):
     assert np.allclose(interval_frames, np.round(interval_frames / 1e-6) * 1e-6, rtol=0, atol=0.5 * dt_max)
     assert len(interval_frames) == 11
     assert len(list((tmp_path / "run" / "snapshots").glob("particles_*.lammpstrj"))) == len(frames)
+
+
+def test_an_adaptive_runs_progress_counts_simulated_microseconds_to_the_end_time(tmp_path, capsys):
+    import re
+
+    agglodem.impact(agglomerate_path(0.02), 1.0, rotation_seed=1, end_time=5e-6, time_step="adaptive", threads=1,
+                    output=tmp_path / "run", progress=True)
+    bars = [line for line in re.split(r"[\r\n]", capsys.readouterr().err) if line.startswith("impact V=1 m/s")]
+    counts = [re.search(r"\| ([0-9.]+)/([0-9.]+) \[", line) for line in bars]
+    counts = [(m.group(1), m.group(2)) for m in counts if m]
+    assert counts and counts[-1] == ("5.0", "5.0")  # the end step passes 5 us by a fraction of a step
+    assert all(len(n.partition(".")[2]) <= 3 for n, _ in counts)  # microseconds to the nanosecond, no more

@@ -634,7 +634,7 @@ class ImpactRun:
                 frame_step = self.frames.next_step(sim.step, st.frames)
                 if frame_step is not None:
                     target = min(target, frame_step)
-                before, time_before = sim.step, sim.time
+                before = sim.step
                 sim.run_steps(target - sim.step)
                 self.frames.observe(sim, st.frames)  # snapshots and dumps due here (setups/frames.py)
                 if sim.step == next_sample:
@@ -646,7 +646,11 @@ class ImpactRun:
                         st.stop_reason = f"settled: {reason}"
                 st.wall_time_s = wallclock.monotonic() - started
                 if bar is not None:
-                    bar.update(round((sim.time - time_before) * 1e6, 3) if self.adaptive else sim.step - before)
+                    if self.adaptive:  # set, not summed: a sum of rounded increments prints as 1.4939999999999998
+                        bar.n = min(round(sim.time * 1e6, 3), bar.total)  # the end step may pass the end time
+                        bar.update(0)
+                    else:
+                        bar.update(sim.step - before)
                     bar.set_postfix_str(f"t={sim.time * 1e6:.2f} us" if not self.adaptive
                                         else f"dt={sim.dt:.3g} s ({st.step_record.limited_by})")
                 going = self.checkpoint_path is not None and not st.stop_reason and sim.step < self._end_step()
