@@ -386,6 +386,8 @@ def test_a_restore_keeps_the_points_a_folder_has_and_refuses_another_study(tiny,
                 other)
     with pytest.raises(InputError, match="another study"):
         restore_archive(archive, other)
+    with pytest.raises(InputError, match="another study .*seed"):
+        archive_study(other, archive)
     with pytest.raises(InputError, match="not a study archive"):
         restore_archive(tmp_path / "nothing", target)
 

@@ -10,9 +10,10 @@ study's table and figures are made from, for each finished point:
 a few kB a point (up to ~0.4 MB where an agglomerate shattered into thousands of fragments).
 `restore_archive` puts those points into a study folder as finished points (summary.json and
 no checkpoint, `study_folder.is_finished`), the same bytes as the study wrote, so that
-`agglodem study` run there skips them and runs the rest, and `agglodem plot` draws every point. What the archive
-leaves out (time series, snapshots, end states) a point's run.toml makes again, bit for bit,
-with the study's agglomerate: `agglodem impact AGGLOMERATE --config run.toml --output NEW`.
+`agglodem study` run there skips them and runs the rest, and `agglodem plot` draws every
+point. What the archive leaves out (time series, snapshots, end states) a point's run.toml
+makes again, bit for bit, with the study's agglomerate:
+`agglodem impact AGGLOMERATE --config run.toml --output NEW`.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import shutil
 from pathlib import Path
 
 from ..errors import InputError
-from .study_folder import check_output, is_finished, open_output, point_dir, read_point_summary, setting_differences
+from .study_folder import is_finished, open_output, point_dir, read_point_summary, setting_differences
 from .study_schema import load_study
 
 #: The files of a finished point that an archive keeps (summary.json first: it marks a point).
@@ -77,6 +78,14 @@ def _write_folder(files: dict[str, bytes], target: Path) -> None:
             shutil.rmtree(staging)
 
 
+def _check_same_study(a, b, a_path, b_path) -> None:
+    """InputError unless studies a and b (of folders a_path, b_path) differ in their axes at most."""
+    diff = setting_differences(a.identity(), b.identity())
+    if diff:
+        raise InputError(f"{a_path} holds another study than {b_path} ({'; '.join(diff[:5])}"
+                         f"{'; ...' if len(diff) > 5 else ''}); use a new folder for it")
+
+
 def _archive_study(archive: Path):
     if not (archive / "study.toml").is_file():
         raise InputError(f"{archive} holds no study.toml: it is not a study archive (write one with "
@@ -95,9 +104,9 @@ def archive_study(output, archive) -> list[str]:
     if not (output / "study.toml").is_file():
         raise InputError(f"{output} holds no study.toml: give the folder of `agglodem study --output`")
     study = load_study(output / "study.toml")
-    if (archive / "study.toml").is_file():
-        check_output(study, archive)  # the same study; then keep the study.toml with every point
+    if (archive / "study.toml").is_file():  # the same study; then keep the study.toml with every point
         kept = _archive_study(archive)
+        _check_same_study(kept, study, archive, output)
         archived = {q.name for q in kept.points() if point_dir(archive, q).is_dir()}
         names = {q.name for q in study.points()}
         if not names <= {q.name for q in kept.points()}:
@@ -128,10 +137,7 @@ def restore_archive(archive, output) -> list[str]:
     archive, output = Path(archive), Path(output)
     archived = _archive_study(archive)
     if (output / "study.toml").is_file():  # keep the folder's axes; what decides a result must match
-        diff = setting_differences(archived.identity(), load_study(output / "study.toml").identity())
-        if diff:
-            raise InputError(f"{archive} holds another study than {output} ({'; '.join(diff[:5])}); restore it "
-                             "into a new folder")
+        _check_same_study(archived, load_study(output / "study.toml"), archive, output)
     else:
         open_output(archived, output)
     restored = []
