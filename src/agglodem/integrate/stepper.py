@@ -404,9 +404,10 @@ def contact_forces(positions, velocities, omegas, radii, masses, active, pair_i,
     i and j [N, N m]), each (wall w, particle i) its row w n + i of `wall_terms` (docs/model.md#conventions, #normal-contact-5).
 
     One prange over the blocks of BLOCK pairs, each iteration also running the blocks of
-    BLOCK particles of each wall that fall on it (spread evenly): a block is staged (`_stage_pairs`, `_stage_wall`), the contact model
-    runs on it (`evaluate_block`, physics/contact/compose.py: the one composition,
-    compiled once for both kinds), and its forces become terms. Updates the history
+    BLOCK particles of each wall that fall on it (spread evenly): a block is staged
+    (`_stage_pairs`, `_stage_wall`), the contact model runs on it (`evaluate_block`,
+    physics/contact/compose.py: the one composition, compiled once for both kinds), and
+    its forces become terms. Updates the history
     rows. Every block writes only its own rows, so the split between threads changes
     no bit; one parallel region for pairs and walls is one fork-join a step fewer than
     two (docs/performance.md, round 10). `table` (a `ContactTable`) gives each pair type's
