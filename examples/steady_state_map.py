@@ -62,7 +62,11 @@ def main():
     lines = [f"# Regime map at steady state{' (partial)' if partial else ''}", ""]
     if partial:
         lines += [f"**Partial: {n} of the study's {args.expected_points} points have finished**; the study is "
-                  "resumable and this page is rewritten by the command below when it has.", ""]
+                  "resumable and this page is rewritten by the command below when it has. The finished points "
+                  "are kept in `archive/` (each point's summary, settings and fragments); to go on with the "
+                  "study in a new folder:", "",
+                  "    python examples/study_archive.py restore docs/regime-map-steady/archive runs/regime-map-ss",
+                  "    agglodem study --preset default --output runs/regime-map-ss", ""]
     lines += [f"`python examples/steady_state_map.py {args.study_dir}` from `agglodem study --preset default "
               f"--output {args.study_dir}` (5000 primaries, steady-state defaults). {n_settled} of {n} points "
               "settled by rule; † marks a point that reached the cap max(1 ms, 4 D/V), at most 10 ms after "
