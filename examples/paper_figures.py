@@ -8,7 +8,9 @@ and its points' settings (orientation 0 of each grid point) are used, so every r
 impact of that study point: the same agglomerate, orientation, gap and time step. Figures 6, 8,
 9 and 12 are drawn from the study's point folders; Figures 3, 4, 10 and 11 need snapshots at
 the paper's own times, so they are run again here (in --output, resumable) with those snapshot
-times and a fixed end at the last of them (early stop off). An agglomerate the study has not
+times and a fixed end at the last of them (early stop off). A study point restored from an
+archive (examples/study_archive.py: no time series, no snapshots) is run again here with the
+study's own settings, which gives the same run. An agglomerate the study has not
 prepared yet is prepared into its folder the way the study would (and then used by it); a
 figure drawn from a study point that has not finished is skipped with a line saying so. Figures 5, 7 and 13 are the study's own
 (`agglodem report`, docs/regime-map-steady/).
@@ -100,10 +102,21 @@ def main():
     for name, (gamma, velocity) in FROM_STUDY.items():
         if not wanted(name):
             continue
-        folder = point_dir(study_dir, study_point(gamma, velocity))
+        p = study_point(gamma, velocity)
+        folder = point_dir(study_dir, p)
         if not (folder / "summary.json").exists():
             print(f"{name}: skipped, study point {folder.name} has not finished yet")
             continue
+        if not (folder / "timeseries.h5").exists():  # restored from an archive: run it again, the same bits
+            agglomerate = agglomerate_path(study, study_dir, gamma)
+            if not agglomerate.exists():
+                print(f"{name}: preparing gamma = {gamma:g} as the study would ({agglomerate})")
+                prepare_agglomerate(study, study_dir, gamma)
+            folder = Path(args.output) / p.name
+            print(f"{name}: study point {p.name} holds no time series or snapshots (restored from an archive); "
+                  f"running it again -> {folder}")
+            impact(agglomerate, velocity, output=folder, resume=True, progress=True,
+                   **(study.impact_settings(p) | {"threads": args.threads}))
         if name == "fig6":
             save(vertical_velocity_figure(folder), "fig6_vertical_velocity")
         elif name == "fig9":
