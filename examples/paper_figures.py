@@ -64,15 +64,20 @@ def main():
             raise SystemExit(f"the study has no grid point gamma = {gamma:g}, V = {velocity:g}")
         return p
 
+    def study_agglomerate(name, gamma):
+        """The study's agglomerate of gamma, prepared the way the study would where it is missing."""
+        path = agglomerate_path(study, study_dir, gamma)
+        if not path.exists():
+            print(f"{name}: preparing gamma = {gamma:g} as the study would ({path})")
+            prepare_agglomerate(study, study_dir, gamma)
+        return path
+
     ran = {}
     for name, (gamma, velocity, times) in RERUNS.items():
         if not wanted(name):
             continue
         p = study_point(gamma, velocity)
-        agglomerate = agglomerate_path(study, study_dir, gamma)
-        if not agglomerate.exists():
-            print(f"{name}: preparing gamma = {gamma:g} as the study would ({agglomerate})")
-            prepare_agglomerate(study, study_dir, gamma)
+        agglomerate = study_agglomerate(name, gamma)
         settings = study.impact_settings(p)
         settings.update(snapshot_times=times, early_stop=False, end_time=None,
                         max_time=max(times) + 0.5 * US, threads=args.threads)
@@ -108,10 +113,7 @@ def main():
             print(f"{name}: skipped, study point {folder.name} has not finished yet")
             continue
         if not (folder / "timeseries.h5").exists():  # restored from an archive: run it again, the same bits
-            agglomerate = agglomerate_path(study, study_dir, gamma)
-            if not agglomerate.exists():
-                print(f"{name}: preparing gamma = {gamma:g} as the study would ({agglomerate})")
-                prepare_agglomerate(study, study_dir, gamma)
+            agglomerate = study_agglomerate(name, gamma)
             folder = Path(args.output) / p.name
             print(f"{name}: study point {p.name} holds no time series or snapshots (restored from an archive); "
                   f"running it again -> {folder}")

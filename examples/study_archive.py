@@ -5,8 +5,9 @@
 
 save: copy every finished point's summary.json, config.json, run.toml and fragments.csv
 (gzipped; a few kB a point, up to ~0.4 MB for a shattered one) and the study.toml into ARCHIVE.
-restore: put them into STUDY_DIR (created if need be) as finished points, so that `agglodem study --output STUDY_DIR` runs only the others
-and `agglodem plot STUDY_DIR` draws them all. The full-scale steady-state map is kept this way
+restore: put them into STUDY_DIR (created if need be) as finished points, so that
+`agglodem study --output STUDY_DIR` runs only the others and `agglodem plot STUDY_DIR` draws
+them all. The full-scale steady-state map is kept this way
 in docs/regime-map-steady/archive/ while it runs, a few points a session (docs/study.md).
 """
 

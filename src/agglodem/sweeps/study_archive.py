@@ -25,7 +25,7 @@ import shutil
 from pathlib import Path
 
 from ..errors import InputError
-from .study_folder import is_finished, open_output, point_dir, read_point_summary, setting_differences
+from .study_folder import open_output, point_dir, read_point_summary, study_differences
 from .study_schema import load_study
 
 #: The files of a finished point that an archive keeps (summary.json first: it marks a point).
@@ -80,10 +80,9 @@ def _write_folder(files: dict[str, bytes], target: Path) -> None:
 
 def _check_same_study(a, b, a_path, b_path) -> None:
     """InputError unless studies a and b (of folders a_path, b_path) differ in their axes at most."""
-    diff = setting_differences(a.identity(), b.identity())
+    diff = study_differences(a, b)
     if diff:
-        raise InputError(f"{a_path} holds another study than {b_path} ({'; '.join(diff[:5])}"
-                         f"{'; ...' if len(diff) > 5 else ''}); use a new folder for it")
+        raise InputError(f"{a_path} holds another study than {b_path} ({diff}); use a new folder for it")
 
 
 def _archive_study(archive: Path):
@@ -145,8 +144,6 @@ def restore_archive(archive, output) -> list[str]:
         source, target = point_dir(archive, p), point_dir(output, p)
         if read_point_summary(archive, p) is None or target.exists():
             continue
-        _write_folder(_archive_files(source), target)
-        if not is_finished(target):  # cannot happen with summary.json copied; say so if it does
-            raise InputError(f"restoring {p.name} into {target} did not give a finished point")
+        _write_folder(_archive_files(source), target)  # summary.json and no checkpoint: finished
         restored.append(p.name)
     return restored

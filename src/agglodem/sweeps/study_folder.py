@@ -25,16 +25,23 @@ AGGLOMERATE_FILE = "gamma_{:g}.h5"
 # --- the output folder --------------------------------------------------------------------------
 
 
-def setting_differences(a, b, prefix=""):
+def _differences(a, b, prefix=""):
     """Dotted keys whose values differ between two nested dicts."""
     out = []
     for k in sorted(set(a) | set(b)):
         x, y = a.get(k, "<absent>"), b.get(k, "<absent>")
         if isinstance(x, dict) and isinstance(y, dict):
-            out += setting_differences(x, y, f"{prefix}{k}.")
+            out += _differences(x, y, f"{prefix}{k}.")
         elif x != y:
             out.append(f"{prefix}{k}: {x!r} there, {y!r} here")
     return out
+
+
+def study_differences(a: Study, b: Study) -> str:
+    """What decides a result and differs between studies a and b, in words ("" if nothing: the
+    axes, execution and analysis settings may differ)."""
+    diff = _differences(a.identity(), b.identity())
+    return "; ".join(diff[:5]) + ("; ..." if len(diff) > 5 else "")
 
 
 def open_output(study: Study, output) -> list[str]:
@@ -69,10 +76,9 @@ def check_output(study: Study, output) -> list[str]:
         except AgglodemError as exc:
             raise InputError(f"{out} holds a study.toml this agglodem cannot read ({exc}); "
                              "use another --output") from exc
-        diff = setting_differences(saved.identity(), study.identity())
+        diff = study_differences(saved, study)
         if diff:
-            raise InputError(f"{out} holds another study ({'; '.join(diff[:5])}"
-                             f"{'; ...' if len(diff) > 5 else ''}); use another --output, or the study file "
+            raise InputError(f"{out} holds another study ({diff}); use another --output, or the study file "
                              f"saved there ({saved_path})")
         old, new = {p.name for p in saved.points()}, {p.name for p in study.points()}
         if old != new:
@@ -154,7 +160,7 @@ def check_agglomerate(agglomerate, study: Study, surface_energy, path) -> None:
         found["mixture"] = None if agglomerate.mixture is None else agglomerate.mixture.to_dict()
     if math.isclose(found["diameter_m"], wanted["diameter_m"], rel_tol=1e-12):
         found["diameter_m"] = wanted["diameter_m"]
-    diff = setting_differences(found, wanted)
+    diff = _differences(found, wanted)
     if diff:
         raise InputError(f"agglomerate {path} is not the study's ({'; '.join(diff[:4])}); "
                          "rebuild it or fix the study file")
