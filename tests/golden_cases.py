@@ -146,6 +146,9 @@ def write():
     provenance = {"commit": commit, "src_modified": dirty, "command": "python tests/golden_cases.py write",
                   "agglodem": agglodem.__version__, "numpy": np.__version__, "numba": numba.__version__,
                   "python": sys.version.split()[0]}
+    # why the files were regenerated, commit by commit: kept, and the new reason is added by hand
+    old = GOLDEN_DIR / "provenance.json"
+    provenance["history"] = json.loads(old.read_text()).get("history", []) if old.exists() else []
     (GOLDEN_DIR / "provenance.json").write_text(json.dumps(provenance, indent=1) + "\n")
 
 

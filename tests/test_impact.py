@@ -206,6 +206,40 @@ def test_an_impact_at_two_millimetres_per_second_settles_by_rule_not_by_the_cap(
         assert 0 < s["coefficient_of_restitution"] <= 1 and s["cor_note"] == ""
 
 
+def test_the_cor_is_over_the_speed_gravity_gave_the_agglomerate_at_the_wall(settled_slow):
+    """Over the 0.1 um gap gravity takes 2 mm/s to sqrt(V^2 + 2 g h) = 2.44 mm/s; the COR divides by that."""
+    result = settled_slow[1]
+    s = result.summary
+    assert s["contact_normal_speed_m_s"] == pytest.approx(np.sqrt(0.002**2 + 2 * 9.81 * 1e-7), rel=1e-12)
+    # v_z at lift-off from the time series: the mean v_z/V of the sample (all primaries, one size, intact)
+    row = int(np.flatnonzero(np.asarray(result.timeseries["time_s"]) == s["lift_off_time_s"])[0])
+    vz = result.timeseries["normalised_vertical_velocity"][row] * 0.002
+    cor = s["coefficient_of_restitution"]
+    if cor is not None:
+        assert cor * s["contact_normal_speed_m_s"] == pytest.approx(vz, rel=1e-12)
+    else:  # this run settles 61 us into its first flight, too soon for a COR: its note gives the ratio
+        assert f"(v_z/V_c = {vz / s['contact_normal_speed_m_s']:.3g})" in s["cor_note"]
+
+
+def test_a_summary_from_before_the_contact_speed_is_read_with_its_cor_over_it(settled_slow, tmp_path):
+    from agglodem.setups.impact import read_summary
+
+    out, result = settled_slow
+    old = dict(result.summary)
+    contact = old.pop("contact_normal_speed_m_s")
+    if old["coefficient_of_restitution"] is None:  # no lift-off in this run: give it one to convert
+        old["coefficient_of_restitution"], old["cor_note"] = 0.5, ""
+    cor_now = old["coefficient_of_restitution"]
+    old["coefficient_of_restitution"] = cor_now * contact / 0.002  # what the earlier code wrote: v_z/V
+    folder = tmp_path / "old"
+    shutil.copytree(out, folder)
+    (folder / "summary.json").write_text(json.dumps(old))
+    read = read_summary(folder)
+    assert read["contact_normal_speed_m_s"] == pytest.approx(contact, rel=1e-12)
+    assert read["coefficient_of_restitution"] == pytest.approx(cor_now, rel=1e-12)
+    assert agglodem.load_result(folder).summary == read
+
+
 def test_a_settled_run_continued_to_twice_its_stop_time_keeps_its_outcome_bit_for_bit(settled_slow, tmp_path):
     out, first = settled_slow
     end = 2 * first.summary["simulated_time_s"]

@@ -111,10 +111,11 @@ def test_a_tracker_from_a_checkpoint_older_than_oblique_impacts_goes_on_as_a_nor
     from agglodem.analysis.tracker import ImpactTracker
 
     tracker = ImpactTracker(0.5, domain_half_width_m=1e-4)
-    for name in ("normal_speed", "tangent", "domain_xy_m", "_lift_off_velocity", "_lift_off_spin"):
+    for name in ("normal_speed", "contact_speed", "tangent", "domain_xy_m", "_lift_off_velocity", "_lift_off_spin"):
         del tracker.__dict__[name]
     old = pickle.loads(pickle.dumps(tracker))
     assert old.normal_speed == 0.5 and old.tangent is None and old.domain_xy_m == (-1e-4, 1e-4, -1e-4, 1e-4)
+    assert old.contact_speed == 0.5  # its COR, if it had one, was over V_n
     x = np.array([[0.0, 0.0, 3e-6]])
     old.update(0.0, x, np.array([[0.0, 0.0, -0.5]]), np.array([2.5e-6]), np.array([1e-13]), np.array([True]),
                np.zeros(0, np.int64), np.zeros(0, np.int64), np.array([False]))

@@ -335,7 +335,7 @@ def test_a_bounce_of_particles_during_the_impact_is_not_a_lift_off():
     tracker.update(2 * DT, **state(1e-9, -0.7))
     tracker.update(3 * DT, **state(-1e-9, -0.5))
     cor, note = tracker.restitution()
-    assert cor is None and "moved towards the wall (v_z/V = -0.7)" in note
+    assert cor is None and "moved towards the wall (v_z/V_c = -0.7)" in note
     # z_low + v_z^2/(2g) of that sample is 25 mm, above H: taken as a first-flight apex it made
     # the intact agglomerate on the wall a rebound
     result = tracker.result()
@@ -400,3 +400,19 @@ def test_an_agglomerate_that_never_loses_contact_has_no_cor():
     tracker.update(DT, **state(-1e-9, 0.0))
     assert tracker.restitution() == (None, "never lifted off: a particle touched the wall at every sample after the "
                                            "first contact")
+
+
+def test_the_cor_is_over_the_speed_at_the_wall_not_the_speed_at_release():
+    # at 2 mm/s gravity adds 22 % over a 0.1 um gap; a body leaving at 0.8 of the speed it hit the
+    # wall with has a COR of 0.8, where dividing by V would give 0.98, above the wall's restitution
+    speed = 0.002
+    contact = np.sqrt(speed**2 + 2 * G * 1e-7)
+    tracker = ImpactTracker(speed, contact_speed=contact, settle_time_s=SETTLE)
+    k_lift = impact(tracker, speed, 0.8 * contact / speed)
+    fly(tracker, k_lift, speed, 0.8 * contact / speed, k_lift + 12)
+    assert tracker.restitution() == (pytest.approx(0.8, rel=1e-14), "")
+
+
+def test_a_contact_speed_below_the_normal_speed_is_refused():
+    with pytest.raises(InputError, match="contact_speed must be >= normal_speed"):
+        ImpactTracker(1.0, contact_speed=0.9)

@@ -8,14 +8,15 @@ the first sample after it happens:
 - first wall contact: the first sample at which an active particle touches the wall;
 - lift-off: the first later sample at which no active particle touches the wall and the
   centre of mass moves away from it. If the agglomerate is intact there (broken-off
-  fraction 0), COR = v_z,com/V and the apex of its first flight, z_low + v_z,com^2/(2g),
-  are taken at that sample (docs/model.md#impact-runs). A loss of contact with the centre of mass moving
+  fraction 0), COR = v_z,com/V_c, V_c the normal speed at first contact (gravity has
+  sped the body up over the gap: V_c = V_n + g t_contact), and the apex of its first flight,
+  z_low + v_z,com^2/(2g), are taken at that sample (docs/model.md#impact-runs). A loss of contact with the centre of mass moving
   towards the wall (particles bouncing off it mid-impact), or one back on the wall within
   min(half its ballistic time 2 v_z/g, W), is a bounce or a hop, not a lift-off: the
   next loss of contact is looked at afresh, and the COR stays null if none is a lift-off.
   Gravity
   has slowed the body by at most g * (sample interval) since the true lift-off, so the
-  COR is low by up to g*dt_sample/V (5e-6 m/s for 100 steps of 5.3e-9 s); the apex is
+  COR is low by up to g*dt_sample/V_c (5e-6 m/s for 100 steps of 5.3e-9 s); the apex is
   a flight invariant and not affected. A contact shorter than the sample interval can
   be missed altogether.
 
@@ -85,8 +86,10 @@ from agglodem.errors import InputError
 class ImpactTracker:
     """Follows one impact through sampled states (docs/model.md#impact-runs to #regimes).
 
-    impact_speed: V [m/s]; normal_speed: its component V_n [m/s] towards the wall (None: V, a
-    normal impact; the COR is v_z/V_n); tangent: the unit vector of the incoming tangential
+    impact_speed: V [m/s] at release; normal_speed: its component V_n [m/s] towards the wall
+    (None: V, a normal impact); contact_speed: V_c [m/s], the centre of mass's normal speed when
+    it reaches the wall, V_n plus what gravity added over the gap (None: V_n); the COR is
+    v_z/V_c; tangent: the unit vector of the incoming tangential
     velocity V_t = V sin(angle) (None: a normal impact; the tangential COR is v_com . t / V_t at
     lift-off); domain_height_m: H [m]; domain_half_width_m: half width [m] of
     the domain around x = y = 0 (None: bodies leaving through a side are not foreseen);
@@ -104,6 +107,7 @@ class ImpactTracker:
         impact_speed,
         *,
         normal_speed=None,
+        contact_speed=None,
         tangent=None,
         domain_height_m=1e-3,
         domain_half_width_m=None,
@@ -131,8 +135,13 @@ class ImpactTracker:
         normal_speed = impact_speed if normal_speed is None else normal_speed
         if not 0 < normal_speed <= impact_speed:
             raise InputError(f"normal_speed must be in (0, impact_speed = {impact_speed}], got {normal_speed}")
+        contact_speed = normal_speed if contact_speed is None else contact_speed
+        if not contact_speed >= normal_speed:
+            raise InputError(f"contact_speed must be >= normal_speed = {normal_speed} (gravity speeds the approach "
+                             f"up), got {contact_speed}")
         self.impact_speed = impact_speed
         self.normal_speed = normal_speed
+        self.contact_speed = contact_speed
         self.tangent = None if tangent is None else np.asarray(tangent, dtype=np.float64)
         self.domain_height_m = domain_height_m
         self.domain_half_width_m = domain_half_width_m
@@ -165,12 +174,14 @@ class ImpactTracker:
         self._sample = None
 
     def __setstate__(self, state):
-        """A tracker pickled in a checkpoint before oblique impacts: a normal impact's defaults."""
+        """A tracker pickled in a checkpoint before oblique impacts: a normal impact's defaults; one
+        from before V_c: its COR was v_z/V_n, so V_c = V_n keeps its lift-off's COR what it was."""
         self.__dict__.update(state)
         defaults = {"normal_speed": self.impact_speed, "tangent": None, "_lift_off_velocity": None,
                     "_lift_off_spin": None}
         for name, value in defaults.items():
             self.__dict__.setdefault(name, value)
+        self.__dict__.setdefault("contact_speed", self.normal_speed)
         if "domain_xy_m" not in self.__dict__:
             hw = self.domain_half_width_m
             self.domain_xy_m = None if hw is None else (-hw, hw, -hw, hw)
@@ -261,7 +272,7 @@ class ImpactTracker:
     def result(self):
         """Impact record (docs/model.md#measurements, #regimes); None marks a quantity not (yet) observed.
 
-        cor: v_z,com/V of the intact agglomerate at lift-off; first_flight_apex_m [m];
+        cor: v_z,com/V_c of the intact agglomerate at lift-off; first_flight_apex_m [m];
         n_wall_impacts: flight-to-contact transitions of the largest fragment, the first
         contact included; lift_off_time_s, first_contact_time_s [s]; left_domain; and for
         the latest sample broken_off_fraction (0 once the intact agglomerate left the
@@ -298,7 +309,7 @@ class ImpactTracker:
             return None, "never lifted off: a particle touched the wall at every sample after the first contact"
         if self._cor is None:
             return None, "the agglomerate had broken when it first lost contact with the wall"
-        vz = self._cor * self.normal_speed
+        vz = self._cor * self.contact_speed
         needed = min(0.5 * 2.0 * vz / self.gravity, self.settle_time_s)
         if self._first_flight_end_time is None and self._time - self._lift_off_time < needed:
             return None, (f"the run ended {self._time - self._lift_off_time:.3g} s into the first flight ({self._ratio} = "
@@ -307,8 +318,8 @@ class ImpactTracker:
 
     @property
     def _ratio(self):
-        """How messages name the COR: v_z/V, or v_z/V_n for an oblique impact."""
-        return "v_z/V" if self.normal_speed == self.impact_speed else "v_z/V_n"
+        """How messages name the COR: v_z over V_c, the normal speed at first contact."""
+        return "v_z/V_c"
 
     def rebound(self):
         """The intact agglomerate's rebound (docs/oblique.md), where `restitution` gives a COR, else Nones
@@ -364,12 +375,12 @@ class ImpactTracker:
                 if self._rejected_lift_off is None:
                     self._rejected_lift_off = (
                         f"never lifted off: when it first lost contact with the wall (t = {self._time:.4g} s) its "
-                        f"centre of mass moved towards the wall ({self._ratio} = {vz / self.normal_speed:.3g}): a bounce "
+                        f"centre of mass moved towards the wall ({self._ratio} = {vz / self.contact_speed:.3g}): a bounce "
                         f"of particles, not a flight")
             else:
                 self._lift_off_time = self._time
                 if intact:
-                    self._cor = vz / self.normal_speed
+                    self._cor = vz / self.contact_speed
                     self._first_flight_apex = float(props.apex[0])
                     self._lift_off_velocity = props.velocity[0].copy()
                     self._in_first_flight = True
@@ -377,7 +388,7 @@ class ImpactTracker:
         if largest_touching:
             if self._in_first_flight:
                 lasted = self._time - self._lift_off_time
-                vz = self._cor * self.normal_speed
+                vz = self._cor * self.contact_speed
                 flight = 2.0 * vz / self.gravity
                 if lasted < min(0.5 * flight, self.settle_time_s):
                     # back on the wall within a fraction of its ballistic time: a hop, not a flight

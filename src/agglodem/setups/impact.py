@@ -377,6 +377,9 @@ class ImpactRun:
         self.normal_speed = settings.velocity * math.cos(angle) if settings.angle else settings.velocity
         self.tangential_speed = settings.velocity * math.sin(angle) if settings.angle else 0.0
         self.contact_time = contact_time_after_release(settings.gap, self.normal_speed)
+        # V_c, the normal speed at first contact and the COR's denominator: gravity adds g t over the
+        # gap, 22 % of V at 0.002 m/s over the default 0.1 um (docs/model.md#impact-runs)
+        self.contact_speed = self.normal_speed + GRAVITY_M_S2 * self.contact_time
         self.diameter = agglomerate_diameter(agglomerate.positions, agglomerate.radii)
         self.max_time = (settings.max_time if settings.max_time is not None
                          else default_max_time(self.diameter, self.normal_speed))
@@ -445,7 +448,7 @@ class ImpactRun:
                             "digest": _source_digest(agglomerate)},
         }
         bonds = self.sim.bonds()
-        tracker = ImpactTracker(settings.velocity, normal_speed=self.normal_speed,
+        tracker = ImpactTracker(settings.velocity, normal_speed=self.normal_speed, contact_speed=self.contact_speed,
                                 tangent=self.tangent if self.tangential_speed else None,
                                 domain_height_m=settings.domain_height,
                                 domain_xy_m=(self.domain.lo[0], self.domain.hi[0], self.domain.lo[1],
@@ -803,6 +806,7 @@ class ImpactRun:
             "cor_note": cor_note,
             "angle_deg": s.angle,
             "normal_velocity_m_s": self.normal_speed,
+            "contact_normal_speed_m_s": st.tracker.contact_speed,
             "tangential_velocity_m_s": self.tangential_speed,
             "tangential_restitution": rebound["tangential_restitution"],
             "rebound_angle_deg": rebound["rebound_angle_deg"],
@@ -965,6 +969,29 @@ def _remove_run(out, *, remove_folder):
         shutil.rmtree(snaps, ignore_errors=True)
 
 
+def read_summary(run_dir):
+    """summary.json of a finished impact run, in today's form.
+
+    One written before `contact_normal_speed_m_s` divided the COR by V_n; it is read with the COR over
+    V_c = V_n + g t_c (t_c: config.json `contact_time_s`), as a run made now reports it: the same
+    number at V >= 0.2 m/s to 2.5e-5, 1/1.22 of it at 0.002 m/s (docs/model.md#impact-runs).
+    """
+    run_dir = Path(run_dir)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    config_path = run_dir / "config.json"
+    if "contact_normal_speed_m_s" in summary or not config_path.is_file():
+        return summary
+    contact_time = json.loads(config_path.read_text()).get("contact_time_s")
+    if contact_time is None:  # not an impact's folder (a collision's)
+        return summary
+    normal = summary.get("normal_velocity_m_s", summary["velocity_m_s"])
+    contact = normal + GRAVITY_M_S2 * contact_time
+    summary["contact_normal_speed_m_s"] = contact
+    if summary.get("coefficient_of_restitution") is not None:
+        summary["coefficient_of_restitution"] *= normal / contact
+    return summary
+
+
 def load_result(run_dir):
     """An `ImpactResult` from a finished run folder."""
     import pandas as pd
@@ -975,11 +1002,11 @@ def load_result(run_dir):
     summary_path = run_dir / "summary.json"
     if not summary_path.exists():
         raise InputError(f"{run_dir} holds no finished run (no summary.json)")
-    summary = json.loads(summary_path.read_text())
+    summary = read_summary(run_dir)
     table = pd.read_csv(run_dir / "fragments.csv")
     series = read_timeseries(run_dir / "timeseries.h5").columns
     return ImpactResult(summary=summary, fragments=table, timeseries=series, output=run_dir)
 
 
-__all__ = ["ImpactSettings", "ImpactResult", "ImpactRun", "RunInterrupted", "impact", "load_result", "place_for_impact",
-           "check_velocity", "wall_overlap_limit_speed"]
+__all__ = ["ImpactSettings", "ImpactResult", "ImpactRun", "RunInterrupted", "impact", "load_result", "read_summary",
+           "place_for_impact", "check_velocity", "wall_overlap_limit_speed"]

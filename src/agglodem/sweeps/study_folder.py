@@ -121,6 +121,9 @@ def read_point_summary(output, point: Point) -> dict | None:
                              f"{found[2]} m, rotation seeds {found[3]} and {found[4]}, not this point's {wanted}; "
                              "move it away")
         return summary
+    from ..setups.impact import read_summary
+
+    summary = read_summary(run_dir)  # an older summary's COR over V_c, as today's
     found = (summary.get("velocity_m_s"), summary.get("surface_energy_j_m2"), summary.get("rotation_seed"),
              summary.get("angle_deg", 0.0))  # runs from before oblique impacts were normal ones
     if found != (point.velocity, point.surface_energy, point.rotation_seed, point.angle):
