@@ -59,7 +59,7 @@ def steady_state_section(study_dir, snapshot_csv):
     from agglodem.sweeps import load_study
     from agglodem.sweeps.study_folder import read_point_summary
 
-    study = load_study(Path(study_dir) / "study.toml")
+    study = load_study(preset="default")  # not the folder's study.toml: a subset may have run there last
     points = {(p.surface_energy, p.velocity): p for p in study.points() if p.rotation == 0}
     snap = pd.read_csv(snapshot_csv)
     snap = snap[snap["rotation"] == 0].set_index(["surface_energy_j_m2", "velocity_m_s"])

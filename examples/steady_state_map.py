@@ -31,13 +31,16 @@ def main():
     parser.add_argument("--snapshot", default="docs/regime-map/results.csv")
     parser.add_argument("--output", default="docs/regime-map-steady")
     parser.add_argument("--expected-points", type=int, default=94, help="points of the full study")
+    parser.add_argument("--preset", default="default",
+                        help="the study whose points the page shows (the folder's study.toml is that of the "
+                             "last `agglodem study` run there, which may have been a subset run first)")
     args = parser.parse_args()
 
     from agglodem.sweeps import load_study, results_table
     from agglodem.sweeps.study_archive import archive_study
 
     # from the points' summaries, so that a study still running gives its finished points
-    steady = results_table(load_study(Path(args.study_dir) / "study.toml"), args.study_dir)
+    steady = results_table(load_study(preset=args.preset), args.study_dir)
     if steady.empty:
         raise SystemExit(f"no point of {args.study_dir} has finished yet")
     snap = pd.read_csv(args.snapshot)[KEY + ["rotation_seed", "regime", "n_fragments", "largest_fragment_size"]]
