@@ -416,3 +416,30 @@ def test_the_cor_is_over_the_speed_at_the_wall_not_the_speed_at_release():
 def test_a_contact_speed_below_the_normal_speed_is_refused():
     with pytest.raises(InputError, match="contact_speed must be >= normal_speed"):
         ImpactTracker(1.0, contact_speed=0.9)
+
+
+def test_an_agglomerate_that_leaves_the_domain_in_its_first_flight_has_its_cor():
+    # at gamma = 1, V = 5 m/s the agglomerate flies out through the top 0.25 ms after lift-off, before
+    # the settling window that tells a flight from a hop (0.28 ms) is over: it cannot come back, so
+    # the lift-off is a flight and its COR stands
+    tracker = ImpactTracker(1.0, settle_time_s=SETTLE)
+    k_lift = impact(tracker, 1.0, 0.5)
+    assert tracker.restitution()[0] is None  # 0 s into the flight: too soon
+    inside = LATTICE[:, 2] == R
+    fly(tracker, k_lift, 1.0, 0.5, k_lift + 1, active=inside)
+    assert tracker.restitution() == (pytest.approx(0.5, rel=1e-15), "")
+
+
+def test_a_tracker_from_an_older_checkpoint_rebases_its_cor_on_the_contact_speed():
+    import pickle
+
+    tracker = ImpactTracker(0.002, settle_time_s=SETTLE)
+    k_lift = impact(tracker, 0.002, 0.9)  # the older code's COR: v_z/V_n
+    del tracker.__dict__["contact_speed"]
+    old = pickle.loads(pickle.dumps(tracker))
+    assert old.contact_speed == 0.002 and old.result()["cor"] == pytest.approx(0.9, rel=1e-15)
+    contact = np.sqrt(0.002**2 + 2 * G * 1e-7)
+    old.rebase_contact_speed(contact)
+    assert old.result()["cor"] == pytest.approx(0.9 * 0.002 / contact, rel=1e-14)
+    fly(old, k_lift, 0.002, 0.9, k_lift + 12)
+    assert old.restitution() == (pytest.approx(0.9 * 0.002 / contact, rel=1e-14), "")

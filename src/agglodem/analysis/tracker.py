@@ -181,10 +181,18 @@ class ImpactTracker:
                     "_lift_off_spin": None}
         for name, value in defaults.items():
             self.__dict__.setdefault(name, value)
-        self.__dict__.setdefault("contact_speed", self.normal_speed)
+        if "contact_speed" not in self.__dict__:  # its COR is over V_n until the run gives V_c (`rebase_contact_speed`)
+            self.contact_speed = self.normal_speed
         if "domain_xy_m" not in self.__dict__:
             hw = self.domain_half_width_m
             self.domain_xy_m = None if hw is None else (-hw, hw, -hw, hw)
+
+    def rebase_contact_speed(self, contact_speed):
+        """Divide the COR by `contact_speed` [m/s] from now on, and a COR already taken too (a tracker
+        from a checkpoint written before V_c divided by V_n)."""
+        if self._cor is not None:
+            self._cor *= self.contact_speed / contact_speed
+        self.contact_speed = contact_speed
 
     def update(
         self,
@@ -311,7 +319,9 @@ class ImpactTracker:
             return None, "the agglomerate had broken when it first lost contact with the wall"
         vz = self._cor * self.contact_speed
         needed = min(0.5 * 2.0 * vz / self.gravity, self.settle_time_s)
-        if self._first_flight_end_time is None and self._time - self._lift_off_time < needed:
+        # a body that left the domain in its first flight cannot come back: a flight, however short
+        if (self._first_flight_end_time is None and not self._left_domain
+                and self._time - self._lift_off_time < needed):
             return None, (f"the run ended {self._time - self._lift_off_time:.3g} s into the first flight ({self._ratio} = "
                           f"{self._cor:.3g}), too soon to tell a lift-off from a hop on the wall ({needed:.3g} s)")
         return self._cor, ""

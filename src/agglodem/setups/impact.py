@@ -551,6 +551,8 @@ class ImpactRun:
                              f"be continued: rerun with --overwrite")
         if not hasattr(state, "frames"):  # written before frames had a log: its snapshots are the frames
             state.frames = FrameLog.from_snapshots(state.snapshots_written, state.next_snapshot, self.dt)
+        if state.tracker.contact_speed != self.contact_speed:  # written before the COR was over V_c
+            state.tracker.rebase_contact_speed(self.contact_speed)
         self.state = state
 
     def continue_run(self):
