@@ -9,13 +9,13 @@ the first sample after it happens:
 - lift-off: the first later sample at which no active particle touches the wall and the
   centre of mass moves away from it. If the agglomerate is intact there (broken-off
   fraction 0), COR = v_z,com/V_c, V_c the normal speed at first contact (gravity has
-  sped the body up over the gap: V_c = V_n + g t_contact), and the apex of its first flight,
-  z_low + v_z,com^2/(2g), are taken at that sample (docs/model.md#impact-runs). A loss of contact with the centre of mass moving
-  towards the wall (particles bouncing off it mid-impact), or one back on the wall within
-  min(half its ballistic time 2 v_z/g, W), is a bounce or a hop, not a lift-off: the
-  next loss of contact is looked at afresh, and the COR stays null if none is a lift-off.
-  Gravity
-  has slowed the body by at most g * (sample interval) since the true lift-off, so the
+  sped the body up over the gap: V_c = V_n + g t_contact), and the apex of its first
+  flight, z_low + v_z,com^2/(2g), are taken at that sample (docs/model.md#impact-runs).
+  A loss of contact with the centre of mass moving towards the wall (particles bouncing
+  off it mid-impact), or one back on the wall within min(half its ballistic time
+  2 v_z/g, W), is a bounce or a hop, not a lift-off: the next loss of contact is looked
+  at afresh, and the COR stays null if none is a lift-off; a flight that leaves the
+  domain is a lift-off however short. Gravity has slowed the body by at most g * (sample interval) since the true lift-off, so the
   COR is low by up to g*dt_sample/V_c (5e-6 m/s for 100 steps of 5.3e-9 s); the apex is
   a flight invariant and not affected. A contact shorter than the sample interval can
   be missed altogether.
@@ -175,13 +175,13 @@ class ImpactTracker:
 
     def __setstate__(self, state):
         """A tracker pickled in a checkpoint before oblique impacts: a normal impact's defaults; one
-        from before V_c: its COR was v_z/V_n, so V_c = V_n keeps its lift-off's COR what it was."""
+        from before V_c divided its COR by V_n, so V_c = V_n until the run rebases it on V_c."""
         self.__dict__.update(state)
         defaults = {"normal_speed": self.impact_speed, "tangent": None, "_lift_off_velocity": None,
                     "_lift_off_spin": None}
         for name, value in defaults.items():
             self.__dict__.setdefault(name, value)
-        if "contact_speed" not in self.__dict__:  # its COR is over V_n until the run gives V_c (`rebase_contact_speed`)
+        if "contact_speed" not in self.__dict__:  # see `rebase_contact_speed`
             self.contact_speed = self.normal_speed
         if "domain_xy_m" not in self.__dict__:
             hw = self.domain_half_width_m
