@@ -15,9 +15,10 @@ the first sample after it happens:
   off it mid-impact), or one back on the wall within min(half its ballistic time
   2 v_z/g, W), is a bounce or a hop, not a lift-off: the next loss of contact is looked
   at afresh, and the COR stays null if none is a lift-off; a flight that leaves the
-  domain is a lift-off however short. Gravity has slowed the body by at most g * (sample interval) since the true lift-off, so the
-  COR is low by up to g*dt_sample/V_c (5e-6 m/s for 100 steps of 5.3e-9 s); the apex is
-  a flight invariant and not affected. A contact shorter than the sample interval can
+  domain is a lift-off however short. Gravity has slowed the body by at most
+  g * (sample interval) since the true lift-off, so the COR is low by up to
+  g*dt_sample/V_c (5e-6 m/s for 100 steps of 5.3e-9 s); the apex is a flight invariant
+  and not affected. A contact shorter than the sample interval can
   be missed altogether.
 
 Steady state (docs/model.md#impact-runs): `decided` says whether the outcome is settled, i.e. whether
@@ -326,10 +327,8 @@ class ImpactTracker:
                           f"{self._cor:.3g}), too soon to tell a lift-off from a hop on the wall ({needed:.3g} s)")
         return self._cor, ""
 
-    @property
-    def _ratio(self):
-        """How messages name the COR: v_z over V_c, the normal speed at first contact."""
-        return "v_z/V_c"
+    #: How messages name the COR: v_z over V_c, the normal speed at first contact.
+    _ratio = "v_z/V_c"
 
     def rebound(self):
         """The intact agglomerate's rebound (docs/oblique.md), where `restitution` gives a COR, else Nones

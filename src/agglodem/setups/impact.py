@@ -240,6 +240,12 @@ def contact_time_after_release(gap, velocity, gravity=GRAVITY_M_S2):
     return (math.sqrt(velocity * velocity + 2.0 * gravity * gap) - velocity) / gravity
 
 
+def contact_speed_after_release(contact_time, velocity, gravity=GRAVITY_M_S2):
+    """V_c [m/s]: the normal speed V [m/s] at release plus what gravity adds by the first contact,
+    `contact_time` [s] later; the COR's denominator (docs/model.md#impact-runs)."""
+    return velocity + gravity * contact_time
+
+
 def agglomerate_diameter(positions, radii):
     """D [m]: twice the largest distance of a primary's surface from the centroid."""
     x = np.asarray(positions, dtype=np.float64)
@@ -377,9 +383,8 @@ class ImpactRun:
         self.normal_speed = settings.velocity * math.cos(angle) if settings.angle else settings.velocity
         self.tangential_speed = settings.velocity * math.sin(angle) if settings.angle else 0.0
         self.contact_time = contact_time_after_release(settings.gap, self.normal_speed)
-        # V_c, the normal speed at first contact and the COR's denominator: gravity adds g t over the
-        # gap, 22 % of V at 0.002 m/s over the default 0.1 um (docs/model.md#impact-runs)
-        self.contact_speed = self.normal_speed + GRAVITY_M_S2 * self.contact_time
+        # the COR's denominator: gravity adds 22 % of V at 0.002 m/s over the default 0.1 um gap
+        self.contact_speed = contact_speed_after_release(self.contact_time, self.normal_speed)
         self.diameter = agglomerate_diameter(agglomerate.positions, agglomerate.radii)
         self.max_time = (settings.max_time if settings.max_time is not None
                          else default_max_time(self.diameter, self.normal_speed))
@@ -987,7 +992,7 @@ def read_summary(run_dir):
     if contact_time is None:  # not an impact's folder (a collision's)
         return summary
     normal = summary.get("normal_velocity_m_s", summary["velocity_m_s"])
-    contact = normal + GRAVITY_M_S2 * contact_time
+    contact = contact_speed_after_release(contact_time, normal)
     summary["contact_normal_speed_m_s"] = contact
     if summary.get("coefficient_of_restitution") is not None:
         summary["coefficient_of_restitution"] *= normal / contact
