@@ -128,6 +128,7 @@ def test_the_command_writes_a_run_folder(pair, tmp_path):
     result = CliRunner().invoke(main, ["collide", str(paths[0]), str(paths[1]), "-V", "0.5", "--impact-parameter",
                                        "5e-6", "--end-time", "20e-6", "--output", str(out), "--threads", "1"])
     assert result.exit_code == 0, result.output
+    assert "collide V=0.5 m/s" in result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["impact_parameter_m"] == 5e-6 and summary["outcome"] in ("stick", "bounce", "fragment")
     for name in ("config.json", "collision.toml", "timeseries.h5", "fragments.csv", "snapshots/particles_end.vtu"):
@@ -135,8 +136,9 @@ def test_the_command_writes_a_run_folder(pair, tmp_path):
     # the folder's collision.toml runs it again, bit for bit
     redo = tmp_path / "redo"
     result = CliRunner().invoke(main, ["collide", str(paths[0]), str(paths[1]), "--config", str(out / "collision.toml"),
-                                       "--output", str(redo)])
+                                       "--output", str(redo), "--no-progress"])
     assert result.exit_code == 0, result.output
+    assert "collide V=0.5 m/s" not in result.stderr  # the first run showed its bar
     skip = {"wall_time_s", "particle_steps_per_s"}
     again_summary = json.loads((redo / "summary.json").read_text())
     assert {k: v for k, v in again_summary.items() if k not in skip} == {k: v for k, v in summary.items()

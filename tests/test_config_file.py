@@ -112,6 +112,15 @@ def test_without_a_velocity_the_impact_says_where_to_give_it(tmp_path, agglomera
     assert not (tmp_path / "out").exists()
 
 
+def test_no_progress_keeps_the_bar_out_of_a_log(tmp_path, agglomerate_file):
+    args = [agglomerate_file, "-V", "0.5", "--end-time", "3e-6"]
+    shown = _impact(*args, "--output", tmp_path / "a")
+    assert "impact V=0.5 m/s" in shown.stderr
+    quiet = _impact(*args, "--output", tmp_path / "b", "--no-progress")
+    assert "impact V=0.5 m/s" not in quiet.stderr and "it/s" not in quiet.stderr and "step/s" not in quiet.stderr
+    assert json.loads(quiet.stdout)["steps"] == json.loads(shown.stdout)["steps"]
+
+
 def test_a_run_ending_at_a_snapshot_time_lists_each_time_once_in_its_pvd(tmp_path, agglomerate_file):
     import re
 

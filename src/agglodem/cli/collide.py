@@ -25,8 +25,10 @@ _SETTINGS = by_owner("CollisionSettings")
               help="TOML file with a [collision] table of these settings under their keys with units "
                    "(velocity_m_s, impact_parameter_m, gravity, max_time_s, ...); flags override it "
                    "(docs/collisions.md). A run folder's collision.toml reruns that collision.")
+@click.option("--progress/--no-progress", default=True, show_default=True,
+              help="A progress bar on stderr (off: for logs of long runs).")
 @report_errors
-def command(agglomerate_a, agglomerate_b, output, overwrite, resume, config_file, **kwargs):
+def command(agglomerate_a, agglomerate_b, output, overwrite, resume, config_file, progress, **kwargs):
     """Collide agglomerate A with agglomerate B at relative speed --velocity, no wall.
 
     A sits at the origin, B beside it along +x (its nearest surface --gap away) and
@@ -55,7 +57,7 @@ def command(agglomerate_a, agglomerate_b, output, overwrite, resume, config_file
 
     try:
         result = collide(agglomerate_a, agglomerate_b, settings.pop("velocity"), output=output, overwrite=overwrite,
-                         resume=resume, progress=True, **settings)
+                         resume=resume, progress=progress, **settings)
     except RunInterrupted as exc:
         click.echo(f"interrupted at t = {exc.time:.6g} s (step {exc.step}), checkpoint written to "
                    f"{exc.output / 'checkpoint.h5'}; continue with the same command and --resume", err=True)

@@ -24,8 +24,10 @@ from ._settings import given, setting_options
               help="TOML file of settings: [material], [model] and [run] as in a study file, plus velocity_m_s "
               "in [run]; flags override it (docs/options.md). A run folder's run.toml reruns that run.")
 @click.option("--figures/--no-figures", default=True, show_default=True, help="Draw the run's figures.")
+@click.option("--progress/--no-progress", default=True, show_default=True,
+              help="A progress bar on stderr (off: for logs of long runs).")
 @report_errors
-def command(agglomerate, output, overwrite, resume, config_file, figures, **kwargs):
+def command(agglomerate, output, overwrite, resume, config_file, figures, progress, **kwargs):
     """Drop a prepared agglomerate on the wall and classify what happens once it has settled.
 
     The run ends at steady state, or at the cap --max-time after the first contact, or at a
@@ -60,7 +62,7 @@ def command(agglomerate, output, overwrite, resume, config_file, figures, **kwar
     say_if_compiling()  # the first Simulation compiles the engine
     try:
         result = impact(
-            agglomerate, settings.pop("velocity"), output=output, overwrite=overwrite, resume=resume, progress=True,
+            agglomerate, settings.pop("velocity"), output=output, overwrite=overwrite, resume=resume, progress=progress,
             material=material(materials, base.material) if materials else None,
             model=contact_model(models, None if "name" in models else base.model) if models else None,
             **settings,
