@@ -74,6 +74,12 @@ def test_a_velocity_outside_the_papers_range_warns_with_the_unit_it_was_likely_i
         warnings.simplefilter("error", SettingWarning)
         ImpactSettings(velocity=5.0)
         ImpactSettings(velocity=0.002)
+    # just past a bound: meant as written, so no other unit is offered, and the value shows its excess
+    for v, shown in ((6.0, "6"), (5.000000005, "5.000000005")):
+        with pytest.warns(SettingWarning) as caught:
+            ImpactSettings(velocity=v)
+        message = str(caught[0].message)
+        assert message.startswith(f"velocity = {shown} m/s is outside [0.002, 5] m/s") and "did you mean" not in message
 
 
 def test_an_impossible_velocity_is_refused_before_anything_is_written_and_a_rerun_works(tmp_path):

@@ -62,6 +62,13 @@ class Range:
         below = value <= self.high if self.high_closed else value < self.high
         return bool(above and below)
 
+    def far_outside(self, value, factor=2.0) -> bool:
+        """Outside by more than `factor`: above factor x high, or below low / factor (a bound of 0 or
+        inf is never passed that way). A value typed in a wrong unit is off by 100 or 1e6; one
+        just past a bound (6 m/s against [0.002, 5]) is meant as written."""
+        return bool((0 < self.high < math.inf and value > factor * self.high)
+                    or (self.low > 0 and value < self.low / factor))
+
     def __str__(self):
         return (f"{'[' if self.low_closed else '('}{_number(self.low)}, "
                 f"{_number(self.high)}{']' if self.high_closed else ')'}")
@@ -176,7 +183,8 @@ class Setting:
     def unit_hint(self, value) -> str:
         """ "did you mean 5e-06 m (5 um)?" where `value` is outside the advised range and would be
         inside it in one of `mistaken_units`; "" otherwise."""
-        if self._advised is None or not isinstance(value, numbers.Real) or value in self._advised:
+        if (self._advised is None or not isinstance(value, numbers.Real) or value in self._advised
+                or not self._advised.far_outside(value)):
             return ""
         for unit, factor in self.mistaken_units:
             if value * factor in self._advised:
@@ -198,7 +206,8 @@ class Setting:
         unit = f" {self.unit}" if self.unit else ""
         why = f" ({self.advised_why})" if self.advised_why else ""
         hint = self.unit_hint(value)
-        return (f"{label} = {value:g}{unit} is outside {self._advised}{unit}, the range agglodem is made "
+        shown = f"{value:g}" if float(f"{value:g}") not in self._advised else repr(value)  # 5.000000005, not 5
+        return (f"{label} = {shown}{unit} is outside {self._advised}{unit}, the range agglodem is made "
                 f"for{why}" + (f"; {self.in_units()}: {hint}" if hint else ""))
 
     def in_units(self) -> str:

@@ -555,10 +555,11 @@ class Study:
 
 
 def _velocity_unit_hint(velocities) -> str:
-    """ "; velocity is in metres per second: did you mean [0.2, 1] m/s ([20, 100] cm/s)?" where every
-    velocity read in one of the units likely meant would be in the advised range; "" otherwise."""
+    """ "; velocity is in metres per second: did you mean [0.2, 1] m/s ([20, 100] cm/s)?" where a
+    velocity is far outside the advised range (`Range.far_outside`) and every velocity read in one
+    of the units likely meant would be in it; "" otherwise."""
     s = setting("velocity")
-    if not velocities or all(v in s.advised_range for v in velocities):
+    if not velocities or not any(s.advised_range.far_outside(v) for v in velocities):
         return ""
     for unit, factor in s.mistaken_units:
         if all(v * factor in s.advised_range for v in velocities):
