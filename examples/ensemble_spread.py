@@ -22,6 +22,7 @@ spread. The figure shows each run's largest fragment over time.
 import argparse
 import glob
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -126,7 +127,8 @@ def main():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(1, len(strata), figsize=(4.2 * len(strata), 3.6), sharey=True, squeeze=False)
+        width = max(4.2 * len(strata), 6.4)
+        fig, axes = plt.subplots(1, len(strata), figsize=(width, 3.9), sharey=True, squeeze=False)
         colours = dict(zip(ways, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
         for ax, s in zip(axes[0], strata):
             for w in ways:
@@ -138,8 +140,8 @@ def main():
             ax.grid(alpha=0.3)
         axes[0][0].set_ylabel("largest fragment (primaries)")
         axes[0][0].legend(fontsize=8)
-        if args.title:
-            fig.suptitle(args.title, fontsize=10)
+        if args.title:  # wrapped to the figure's width, so that it is never clipped
+            fig.suptitle(textwrap.fill(args.title, width=int(width * 11)), fontsize=10)
         fig.tight_layout()
         fig.savefig(args.figure, dpi=130)
         print(f"\nfigure: {args.figure}")

@@ -181,8 +181,8 @@ class Setting:
         return self._advised
 
     def unit_hint(self, value) -> str:
-        """ "did you mean 5e-06 m (5 um)?" where `value` is outside the advised range and would be
-        inside it in one of `mistaken_units`; "" otherwise."""
+        """ "did you mean 5e-06 m (5 um)?" where `value` is far outside the advised range
+        (`Range.far_outside`) and would be inside it in one of `mistaken_units`; "" otherwise."""
         if (self._advised is None or not isinstance(value, numbers.Real) or value in self._advised
                 or not self._advised.far_outside(value)):
             return ""
