@@ -84,7 +84,7 @@ def steady_state_section(study_dir, snapshot_csv):
         f"The same seven impacts in the steady-state default study (`{Path(study_dir).resolve().name}`,"
         " orientation 0 of each grid point, 5000 primaries, Table 2 steps; a run ends when its outcome is "
         "settled or at the cap max(1 ms, 4 D/V) after the first contact, docs/model.md#impact-runs), beside "
-        "the regime of the same point at 200 µs (docs/regime-map/). Made by `python examples/named_points.py "
+        "the regime of the same point at 200 µs (docs/regime-map-200us/). Made by `python examples/named_points.py "
         "--study STUDY_DIR`; wall time one numba thread per point.", "",
         "| γ (J/m²) | V (m/s) | settled | stop after contact (µs) | stop rule | regime at 200 µs | at steady state "
         "| fragments | broken-off fraction | COR | damage ratio | wall time (s) | paper |",

@@ -13,7 +13,7 @@ archive (examples/study_archive.py: no time series, no snapshots) is run again h
 study's own settings, which gives the same run. An agglomerate the study has not
 prepared yet is prepared into its folder the way the study would (and then used by it); a
 figure drawn from a study point that has not finished is skipped with a line saying so. Figures 5, 7 and 13 are the study's own
-(`agglodem report`, docs/regime-map-steady/).
+(`agglodem report`, docs/regime-map/).
 """
 
 import argparse

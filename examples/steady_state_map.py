@@ -1,7 +1,7 @@
 """The regime map at steady state beside the same points at 200 us after contact.
 
-    python examples/steady_state_map.py STUDY_DIR [--snapshot docs/regime-map/results.csv]
-        [--output docs/regime-map-steady]
+    python examples/steady_state_map.py STUDY_DIR [--snapshot docs/regime-map-200us/results.csv]
+        [--output docs/regime-map]
 
 STUDY_DIR: a folder of `agglodem study --preset default` run with the steady-state defaults
 (runs end when the outcome is settled, or at the cap max(1 ms, 4 D/V) <= 10 ms after the
@@ -28,8 +28,8 @@ KEY = ["surface_energy_j_m2", "velocity_m_s", "rotation"]
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("study_dir")
-    parser.add_argument("--snapshot", default="docs/regime-map/results.csv")
-    parser.add_argument("--output", default="docs/regime-map-steady")
+    parser.add_argument("--snapshot", default="docs/regime-map-200us/results.csv")
+    parser.add_argument("--output", default="docs/regime-map")
     parser.add_argument("--expected-points", type=int, default=94, help="points of the full study")
     parser.add_argument("--preset", default="default",
                         help="the study whose points the page shows (the folder's study.toml is that of the "
@@ -68,7 +68,7 @@ def main():
                   "resumable and this page is rewritten by the command below when it has. The finished points "
                   "are kept in `archive/` (each point's summary, settings and fragments); to go on with the "
                   "study in a new folder:", "",
-                  "    python examples/study_archive.py restore docs/regime-map-steady/archive runs/regime-map-ss",
+                  "    python examples/study_archive.py restore docs/regime-map/archive runs/regime-map-ss",
                   "    agglodem study --preset default --output runs/regime-map-ss", ""]
     lines += [f"`python examples/steady_state_map.py {args.study_dir}` from `agglodem study --preset default "
               f"--output {args.study_dir}` (5000 primaries, steady-state defaults). {n_settled} of {n} points "

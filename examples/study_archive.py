@@ -8,7 +8,7 @@ save: copy every finished point's summary.json, config.json, run.toml and fragme
 restore: put them into STUDY_DIR (created if need be) as finished points, so that
 `agglodem study --output STUDY_DIR` runs only the others and `agglodem plot STUDY_DIR` draws
 them all. The full-scale steady-state map is kept this way
-in docs/regime-map-steady/archive/ while it runs, a few points a session (docs/study.md).
+in docs/regime-map/archive/ while it runs, a few points a session (docs/study.md).
 """
 
 import argparse

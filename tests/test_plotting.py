@@ -212,7 +212,7 @@ def test_reproducibility_figure_shows_the_papers_gamma_when_it_was_repeated(tmp_
 
     from agglodem.plotting.study import StudyData, reproducibility_figure
 
-    table = pd.read_csv(Path(__file__).parents[1] / "docs" / "regime-map" / "results.csv")
+    table = pd.read_csv(Path(__file__).parents[1] / "docs" / "regime-map-200us" / "results.csv")
     base = table[(table["surface_energy_j_m2"] == 0.02) & (table["velocity_m_s"] == 1.0)]
     repeats = pd.concat([base.assign(rotation=r, point=f"{base['point'].iloc[0]}_r{r}") for r in (1, 2, 3)])
     pd.concat([table, repeats]).to_csv(tmp_path / "results.csv", index=False)
@@ -245,7 +245,7 @@ def test_the_regime_map_rings_each_point_the_cap_ended_unsettled(tmp_path):
 
     from agglodem.plotting.study import StudyData, regime_map_figure
 
-    table = pd.read_csv(Path(__file__).parents[1] / "docs" / "regime-map" / "results.csv")
+    table = pd.read_csv(Path(__file__).parents[1] / "docs" / "regime-map-200us" / "results.csv")
     table = table[table["rotation"] == 0].head(6).copy()
     table["settled"] = [True, False, True, False, False, True]
     table.to_csv(tmp_path / "results.csv", index=False)

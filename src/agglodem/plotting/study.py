@@ -104,7 +104,7 @@ class StudyData:
     refresh: rewrite results.csv, results.parquet and master_curve.json from the point folders
     (`agglodem plot`); False reads the same into memory and writes nothing (`agglodem report`).
     A study folder that holds its table but no point folders (a published study, such as
-    docs/regime-map/) is read from its table, which is left as it is. `source` says which:
+    docs/regime-map-200us/) is read from its table, which is left as it is. `source` says which:
     "points" or "table".
     """
 
