@@ -73,7 +73,11 @@ def main():
     lines += [f"`python examples/steady_state_map.py {args.study_dir}` from `agglodem study --preset default "
               f"--output {args.study_dir}` (5000 primaries, steady-state defaults). {n_settled} of {n} points "
               "settled by rule; † marks a point that reached the cap max(1 ms, 4 D/V), at most 10 ms after "
-              "the first contact, without settling (its regime is that of its last state).", "",
+              "the first contact, without settling (its regime is that of its last state). The points took "
+              f"{table['wall_time_s'].sum() / 3600:.1f} core-hours, one numba thread each, "
+              f"{table['steps'].sum() / 1e6:.1f} million steps (wall time per point in the table below; a "
+              "resumed point's time is summed over its pieces, and two points shared the machine's two cores).",
+              "",
               "R rebound, V vibration, F fragmentation (fragments), P pancaking (fragments), S shattering; "
               "e the COR where the agglomerate lifted off intact.", ""]
     grid = table[table["rotation"] == 0]
@@ -89,8 +93,8 @@ def main():
         lines.append(f"| {v:g} | " + " | ".join(cells) + " |")
     lines += ["", "## Every point", "",
               "| γ | V | rot. | settled | stop after contact (µs) | regime at 200 µs | at steady state | "
-              "fragments 200 µs → end | largest 200 µs → end | stop reason |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "fragments 200 µs → end | largest 200 µs → end | steps | wall s | stop reason |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         before = r["regime_200us"] if isinstance(r["regime_200us"], str) else "–"
         frag = (f"{int(r['n_fragments_200us'])} → {int(r['n_fragments'])}" if not pd.isna(r["n_fragments_200us"])
@@ -99,7 +103,8 @@ def main():
                if not pd.isna(r["largest_fragment_size_200us"]) else f"{int(r['largest_fragment_size'])}")
         lines.append(f"| {r['surface_energy_j_m2']:g} | {r['velocity_m_s']:g} | {int(r['rotation'])} | "
                      f"{'yes' if r['settled'] else '**no**'} | {1e6 * r['stop_after_contact_s']:.0f} | {before} | "
-                     f"{r['regime']} | {frag} | {big} | {str(r['stop_reason']).replace('|', '/')} |")
+                     f"{r['regime']} | {frag} | {big} | {int(r['steps'])} | {r['wall_time_s']:.0f} | "
+                     f"{str(r['stop_reason']).replace('|', '/')} |")
     # the study's figures (Figs 1, 2, 5, 7, 10, 11, 13), drawn from what has finished
     import shutil
 
