@@ -183,9 +183,8 @@ class Setting:
     def unit_hint(self, value) -> str:
         """ "did you mean 5e-06 m (5 um)?" where `value` is far outside the advised range
         (`Range.far_outside`) and would be inside it in one of `mistaken_units`; "" otherwise."""
-        if (self._advised is None or not isinstance(value, numbers.Real) or value in self._advised
-                or not self._advised.far_outside(value)):
-            return ""
+        if self._advised is None or not isinstance(value, numbers.Real) or not self._advised.far_outside(value):
+            return ""  # far outside implies outside
         for unit, factor in self.mistaken_units:
             if value * factor in self._advised:
                 return f"did you mean {value * factor:g} {self.unit} ({value:g} {unit})?"
